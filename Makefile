@@ -1,0 +1,43 @@
+# i24 workspace.  A newcomer needs two commands: `make demo` and `make test`.
+# Both run `make setup` first, which installs whatever is missing and is a no-op otherwise.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+PIP    := $(PY) -m pip --disable-pip-version-check -q
+STAMP  := $(VENV)/.i24-deps
+PKGS   := i24_msgs_py i24_calib i24_detect i24_track i24_sim
+SETUPS := $(foreach p,$(PKGS),src/$(p)/setup.py)
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+
+.PHONY: setup interfaces test demo bench lint clean
+
+setup: $(STAMP) interfaces
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): requirements.txt requirements-nodeps.txt $(SETUPS) | $(VENV)/bin/python
+	$(PIP) install --upgrade pip
+	$(PIP) install -r requirements.txt
+	$(PIP) install --no-deps -r requirements-nodeps.txt
+	$(PIP) install --no-deps $(foreach p,$(PKGS),-e src/$(p))
+	touch $@
+
+interfaces: $(STAMP)
+	@$(PY) tools/build_interfaces.py
+
+test: setup
+	$(PY) -m pytest
+
+demo: setup
+	$(PY) tools/demo.py
+
+bench: setup
+	$(PY) bench/bench_messages.py
+
+lint: setup
+	$(PY) -m ruff check src tests bench tools
+
+clean:
+	rm -rf build bags/demo_* .pytest_cache

@@ -1,0 +1,1 @@
+"""i24_calib: Image, state plane and roadway coordinates; homography fitting and re-estimation; homography service."""

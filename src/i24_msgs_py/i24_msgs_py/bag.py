@@ -1,0 +1,240 @@
+"""rosbag2 folders (``metadata.yaml`` version 8 + one ``.mcap`` with zstd chunks), no ROS needed.
+
+* :class:`BagWriter` writes through ``rosbags`` (ros2msg schemas, RIHS01 type hashes equal to
+  rosidl's), from raw CDR bytes (what an rclpy raw subscription hands over) or from containers
+  and ``rosbags`` messages, serialized with the i24 type store.
+* :class:`BagReader` reads a bag folder or a bare ``.mcap`` file with the forgiving
+  :class:`~i24_msgs_py.mcap_stream.McapStream` (a truncated file yields every complete message
+  before the cut) and decodes with the schemas stored in the bag itself.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+from rosbags.rosbag2.errors import WriterError
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+
+from i24_msgs_py.convert import MSG_TYPES, TypestoreBackend, from_msg, to_msg
+from i24_msgs_py.errors import BagError, I24Error, UnknownTypeError
+from i24_msgs_py.mcap_stream import McapChannel, McapMessage, McapSchema, McapStream
+from i24_msgs_py.typestore import i24_typestore, register_msgdefs
+
+__all__ = ["RawMessage", "BagWriter", "BagReader"]
+
+
+@dataclass(frozen=True)
+class RawMessage:
+    """One serialized message of a bag: topic, type, log time (ns) and CDR bytes."""
+
+    topic: str
+    msgtype: str
+    log_time_ns: int
+    data: bytes
+
+
+class BagWriter:
+    """Write a new rosbag2 folder.  Use as a context manager, or call :meth:`close`.
+
+    Args:
+        path: folder to create (must not exist).
+        compress: zstd-compress the MCAP chunks (the folder's metadata then still reads as an
+            uncompressed bag: chunk compression is inside the storage format).
+        typestore: type store for message definitions and serialization
+            (default: Jazzy + ``i24_msgs``).
+    """
+
+    def __init__(self, path: str | Path, *, compress: bool = True,
+                 typestore: Typestore | None = None) -> None:
+        self.path = Path(path)
+        self.store = typestore or i24_typestore()
+        self._backend = TypestoreBackend(self.store)
+        try:
+            self._writer = Writer(self.path, version=8, storage_plugin=StoragePlugin.MCAP)
+            if compress:
+                self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+            self._writer.open()
+        except (WriterError, OSError) as exc:
+            raise BagError(self.path, f"cannot create bag: {exc}") from None
+        self._connections: dict[str, Any] = {}
+        self.count = 0
+
+    def add_topic(self, topic: str, msgtype: str) -> None:
+        """Declare ``topic`` of ``msgtype`` (e.g. ``i24_msgs/msg/ImageBoxes``); idempotent."""
+        existing = self._connections.get(topic)
+        if existing is not None:
+            if existing.msgtype != msgtype:
+                raise BagError(self.path, f"topic {topic} already has type {existing.msgtype}, "
+                                          f"not {msgtype}")
+            return
+        if msgtype not in self.store.types:
+            raise UnknownTypeError(msgtype, topic)
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=self.store)
+
+    def write_raw(self, topic: str, log_time_ns: int, data: bytes | memoryview) -> None:
+        """Append one CDR-serialized message to a declared topic."""
+        try:
+            connection = self._connections[topic]
+        except KeyError:
+            raise BagError(self.path, f"topic {topic} was not declared (add_topic)") from None
+        self._writer.write(connection, int(log_time_ns), data)
+        self.count += 1
+
+    def write(self, topic: str, log_time_ns: int, message: Any, msgtype: str | None = None
+              ) -> None:
+        """Serialize and append a container (:mod:`~i24_msgs_py.arrays`) or rosbags message.
+
+        The topic is declared on first use, with the container's message type or ``msgtype``.
+        """
+        if type(message) in MSG_TYPES:
+            msgtype = MSG_TYPES[type(message)]
+            message = to_msg(message, self._backend)
+        msgtype = msgtype or getattr(message, "__msgtype__", None)
+        if msgtype is None:
+            raise I24Error(f"cannot tell the message type of {type(message).__name__} "
+                           f"for topic {topic}; pass msgtype")
+        self.add_topic(topic, msgtype)
+        self.write_raw(topic, log_time_ns, self.store.serialize_cdr(message, msgtype))
+
+    def close(self) -> None:
+        """Finish the MCAP file (summary, footer) and write ``metadata.yaml``."""
+        if self._writer.storage is not None:
+            self._writer.close()
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _mcap_files(path: Path) -> list[Path]:
+    if not path.exists():
+        raise BagError(path, "no such file or folder")
+    if path.is_file():
+        return [path]
+    meta = path / "metadata.yaml"
+    if meta.is_file():
+        try:
+            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            names = info["relative_file_paths"]
+        except (yaml.YAMLError, KeyError, TypeError) as exc:
+            raise BagError(meta, f"not a rosbag2 metadata file ({exc})") from None
+        if info.get("storage_identifier", "mcap") != "mcap":
+            raise BagError(path, f"storage {info['storage_identifier']!r} is not supported "
+                                 "(only mcap)")
+        files = [path / n for n in names]
+        missing = [str(f) for f in files if not f.is_file()]
+        if missing:
+            raise BagError(path, f"metadata.yaml names missing files: {', '.join(missing)}")
+        return files
+    files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise BagError(path, "not a rosbag2 folder (no metadata.yaml and no .mcap file)")
+    return files
+
+
+class BagReader:
+    """Read a rosbag2 folder (or a bare ``.mcap`` file) without ROS.
+
+    Attributes:
+        files: the ``.mcap`` files, in order.
+        problems: what went wrong while reading (a truncated file, ...), one sentence each.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.files = _mcap_files(self.path)
+        self.problems: list[str] = []
+        self.store = get_reader_store()
+        self._schemas: dict[int, McapSchema] = {}
+        self._channels: dict[int, tuple[McapChannel, str]] = {}
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+        """Yield the messages (of ``topics`` if given) in file order."""
+        wanted = None if topics is None else set(topics)
+        for file in self.files:
+            stream = McapStream(file)
+            self._schemas, self._channels = {}, {}
+            for record in stream:
+                if isinstance(record, McapMessage):
+                    channel = self._channels.get(record.channel_id)
+                    if channel is None:
+                        continue
+                    topic = channel[0].topic
+                    if wanted is None or topic in wanted:
+                        yield RawMessage(topic, channel[1], record.log_time, record.data)
+                elif isinstance(record, McapChannel):
+                    self._add_channel(record)
+                else:
+                    self._schemas[record.id] = record
+            if stream.truncated:
+                self.problems.append(stream.truncated)
+
+    def _add_channel(self, channel: McapChannel) -> None:
+        schema = self._schemas.get(channel.schema_id)
+        msgtype = schema.name if schema else ""
+        if schema is not None and schema.encoding == "ros2msg" and msgtype not in self.store.types:
+            register_msgdefs(self.store, {msgtype: schema.data.decode()})
+        self._channels[channel.id] = (channel, msgtype)
+
+    def topics(self) -> dict[str, str]:
+        """``{topic: msgtype}``: from ``metadata.yaml`` where there is one, else a file pass."""
+        meta = self.path / "metadata.yaml"
+        if meta.is_file():
+            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            entries = info.get("topics_with_message_count") or []
+            if entries:
+                return {e["topic_metadata"]["name"]: e["topic_metadata"]["type"]
+                        for e in entries}
+        out: dict[str, str] = {}
+        for file in self.files:
+            schemas: dict[int, str] = {}
+            for record in McapStream(file):
+                if isinstance(record, McapSchema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, McapChannel):
+                    out[record.topic] = schemas.get(record.schema_id, "")
+        return out
+
+    def decode(self, message: RawMessage) -> Any:
+        """Deserialize one message into a ``rosbags`` message object.
+
+        Raises:
+            UnknownTypeError: the bag holds no usable schema for the message's type.
+        """
+        store = self.store
+        if message.msgtype not in store.types:
+            store = i24_typestore()  # a bag without schemas: fall back to our definitions
+            if message.msgtype not in store.types:
+                raise UnknownTypeError(message.msgtype, message.topic)
+        try:
+            return store.deserialize_cdr(message.data, message.msgtype)
+        except Exception as exc:  # rosbags raises assorted errors on malformed CDR
+            raise I24Error(f"{self.path}: topic {message.topic}: cannot decode "
+                           f"{message.msgtype} ({exc})") from None
+
+    def read(self, topics: Iterable[str] | None = None) -> Iterator[tuple[RawMessage, Any]]:
+        """Yield ``(raw, decoded)`` pairs in file order."""
+        for raw in self.messages(topics):
+            yield raw, self.decode(raw)
+
+    def arrays(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, Any]]:
+        """Yield ``(topic, container)`` for every ``i24_msgs`` message (others skipped)."""
+        known = set(MSG_TYPES.values())
+        for raw in self.messages(topics):
+            if raw.msgtype in known:
+                yield raw.topic, from_msg(self.decode(raw))
+
+
+def get_reader_store() -> Typestore:
+    """A fresh Jazzy type store; each reader adds the schemas stored in its bag."""
+    return get_typestore(Stores.ROS2_JAZZY)

@@ -1,0 +1,30 @@
+"""Shared CLI plumbing: user errors print one line and exit non-zero, never a traceback."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+
+from i24_msgs_py.env import configure_ros_environment
+from i24_msgs_py.errors import I24Error
+
+__all__ = ["EXIT_USER_ERROR", "run_cli"]
+
+EXIT_USER_ERROR = 2
+
+
+def run_cli(prog: str, main: Callable[[Sequence[str] | None], int],
+            argv: Sequence[str] | None = None) -> int:
+    """Run ``main(argv)`` with the ROS environment defaults; map user errors to exit code 2.
+
+    ``I24Error``, ``OSError`` and ``ValueError`` (bad files, fields, parameters) print
+    ``prog: error: ...``; ``KeyboardInterrupt`` exits 130.  Programming errors still raise.
+    """
+    configure_ros_environment()
+    try:
+        return int(main(argv) or 0)
+    except (I24Error, OSError, ValueError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        return 130

@@ -1,0 +1,211 @@
+"""``i24-play``: publish a bag's topics with their original timing (stands in for ``ros2 bag play``).
+
+Messages go out as the raw CDR bytes stored in the bag, in file order, each at its recorded
+log time scaled by ``--rate``.  ``--clock`` also publishes the bag time on ``/clock``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+
+from i24_msgs_py.bag import BagReader, RawMessage
+from i24_msgs_py.cli import run_cli
+from i24_msgs_py.convert import RCLPY
+from i24_msgs_py.errors import I24Error
+from i24_msgs_py.nodes.ros_types import message_class
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC
+
+__all__ = ["PlayOptions", "Player", "main"]
+
+_NS = 1_000_000_000
+_LATCHED_TOPICS = {HOMOGRAPHY_TOPIC}
+
+
+@dataclass(frozen=True)
+class PlayOptions:
+    """What to play and how fast.
+
+    Attributes:
+        rate: playback speed factor (> 0); 1 = original timing.
+        start_offset: seconds after the first message to start at (>= 0).
+        duration: seconds of bag time to play (0 = to the end).
+        loop: start over at the end.
+        clock_hz: publish ``/clock`` at this rate (0 = not at all).
+        topics: only these topics (empty = all).
+        wait_for_subscribers: before playing, wait up to this many seconds until every topic
+            has a subscriber (0 = do not wait).
+    """
+
+    rate: float = 1.0
+    start_offset: float = 0.0
+    duration: float = 0.0
+    loop: bool = False
+    clock_hz: float = 0.0
+    topics: tuple[str, ...] = ()
+    wait_for_subscribers: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.rate > 0:
+            raise I24Error(f"--rate must be > 0, got {self.rate}")
+        for name in ("start_offset", "duration", "clock_hz", "wait_for_subscribers"):
+            if getattr(self, name) < 0:
+                raise I24Error(f"--{name.replace('_', '-')} must be >= 0, got "
+                               f"{getattr(self, name)}")
+
+
+class Player(Node):
+    """Publishes the messages of a :class:`BagReader` on their topics with bag timing."""
+
+    def __init__(self, reader: BagReader, options: PlayOptions) -> None:
+        super().__init__("i24_player")
+        self.reader, self.options = reader, options
+        self.published = 0
+        self.stopped = False
+        topics = reader.topics()
+        missing = [t for t in options.topics if t not in topics]
+        if missing:
+            raise I24Error(f"{reader.path}: no topic {', '.join(missing)} in the bag "
+                           f"(has: {', '.join(sorted(topics))})")
+        self._pubs = {}
+        for topic, msgtype in topics.items():
+            if options.topics and topic not in options.topics:
+                continue
+            durability = (DurabilityPolicy.TRANSIENT_LOCAL if topic in _LATCHED_TOPICS
+                          else DurabilityPolicy.VOLATILE)
+            qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=durability,
+                             history=HistoryPolicy.KEEP_LAST, depth=1000)
+            self._pubs[topic] = self.create_publisher(message_class(msgtype), topic, qos)
+        self._clock = self.create_publisher(Clock, "/clock", 10) if options.clock_hz else None
+
+    def wait_for_subscribers(self) -> bool:
+        """Wait (at most ``options.wait_for_subscribers`` s) until every topic is subscribed."""
+        deadline = time.monotonic() + self.options.wait_for_subscribers
+        while time.monotonic() < deadline and not self.stopped:
+            if all(p.get_subscription_count() > 0 for p in self._pubs.values()):
+                return True
+            time.sleep(0.02)
+        return False
+
+    def _window(self) -> Iterator[RawMessage]:
+        first: int | None = None
+        start = int(self.options.start_offset * _NS)
+        end = int(self.options.duration * _NS) if self.options.duration else None
+        for msg in self.reader.messages(self._pubs):
+            if first is None:
+                first = msg.log_time_ns
+            offset = msg.log_time_ns - first
+            if offset < start:
+                continue
+            if end is not None and offset - start > end:
+                return
+            yield msg
+
+    def play_once(self) -> None:
+        """Publish the window once with the bag's timing."""
+        t0_bag: int | None = None
+        t0_wall = time.monotonic()
+        for msg in self._window():
+            if self.stopped:
+                return
+            if t0_bag is None:
+                t0_bag, t0_wall = msg.log_time_ns, time.monotonic()
+            target = t0_wall + (msg.log_time_ns - t0_bag) / _NS / self.options.rate
+            self._sleep_until(target, t0_bag, t0_wall)
+            self._pubs[msg.topic].publish(msg.data)
+            self.published += 1
+
+    def _sleep_until(self, target: float, t0_bag: int, t0_wall: float) -> None:
+        step = 1.0 / self.options.clock_hz if self._clock else 0.05
+        while not self.stopped:
+            now = time.monotonic()
+            if self._clock is not None:
+                bag_ns = t0_bag + int((now - t0_wall) * self.options.rate * _NS)
+                self._clock.publish(Clock(clock=_ros_time(bag_ns)))
+            if now >= target:
+                return
+            time.sleep(min(step, target - now))
+
+    def wait_for_acks(self, timeout_s: float) -> None:
+        """Block until reliable subscribers acknowledged everything (or ``timeout_s`` passes)."""
+        timeout = Duration(nanoseconds=int(timeout_s * _NS))
+        for pub in self._pubs.values():
+            pub.wait_for_all_acked(timeout)
+
+    def play(self) -> None:
+        """Play the window, again and again if ``loop``, until done or stopped."""
+        while not self.stopped:
+            self.play_once()
+            if not self.options.loop:
+                return
+
+
+def _ros_time(stamp_ns: int):  # noqa: ANN202
+    return RCLPY.new("builtin_interfaces/msg/Time", sec=stamp_ns // _NS, nanosec=stamp_ns % _NS)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="i24-play", description=__doc__.split("\n\n")[0])
+    p.add_argument("bag", type=Path, help="rosbag2 folder or .mcap file")
+    p.add_argument("-r", "--rate", type=float, default=1.0, help="playback speed factor")
+    p.add_argument("--start", "--start-offset", dest="start", type=float, default=0.0,
+                   help="start this many seconds into the bag")
+    p.add_argument("--duration", "--playback-duration", dest="duration", type=float,
+                   default=0.0, help="play this many seconds of bag time (0 = all)")
+    p.add_argument("-l", "--loop", action="store_true", help="loop playback")
+    p.add_argument("--clock", type=float, nargs="?", const=40.0, default=0.0, metavar="HZ",
+                   help="publish /clock at HZ (default 40 when given)")
+    p.add_argument("--topics", nargs="+", default=(), help="only these topics")
+    p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
+                   help="wait up to S seconds until every topic has a subscriber")
+    return p
+
+
+def _play(argv: Sequence[str] | None) -> int:
+    args = _parser().parse_args(argv)
+    options = PlayOptions(rate=args.rate, start_offset=args.start, duration=args.duration,
+                          loop=args.loop, clock_hz=args.clock, topics=tuple(args.topics),
+                          wait_for_subscribers=args.wait_for_subscribers)
+    reader = BagReader(args.bag)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        player = Player(reader, options)
+
+        def on_signal(signum: int, _frame: object) -> None:
+            player.stopped = True
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, on_signal)
+        if options.wait_for_subscribers and not player.wait_for_subscribers():
+            print("i24-play: warning: not every topic has a subscriber; playing anyway",
+                  file=sys.stderr)
+        player.play()
+        player.wait_for_acks(timeout_s=5.0)
+        player.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    for problem in reader.problems:
+        print(f"i24-play: warning: {problem}", file=sys.stderr)
+    print(f"i24-play: published {player.published} messages from {args.bag}", flush=True)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``i24-play``."""
+    return run_cli("i24-play", _play, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""Topic and service names and QoS profiles of the i24 graph: the one place they are defined.
+
+The QoS profiles are built on demand (importing this module needs no rclpy).
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+__all__ = [
+    "NAMESPACE",
+    "HOMOGRAPHY_TOPIC",
+    "GET_HOMOGRAPHY_SERVICE",
+    "ROADWAY_BOXES_TOPIC",
+    "TRACKS_TOPIC",
+    "TRACK_MARKERS_TOPIC",
+    "DIAGNOSTICS_TOPIC",
+    "image_topic",
+    "boxes_topic",
+    "truth_boxes_topic",
+    "camera_of_topic",
+    "QosKind",
+    "qos_profile",
+]
+
+NAMESPACE = "/i24"
+HOMOGRAPHY_TOPIC = f"{NAMESPACE}/homography"
+GET_HOMOGRAPHY_SERVICE = f"{NAMESPACE}/get_homography"
+ROADWAY_BOXES_TOPIC = f"{NAMESPACE}/roadway/boxes"
+TRACKS_TOPIC = f"{NAMESPACE}/tracks"
+TRACK_MARKERS_TOPIC = f"{NAMESPACE}/tracks/markers"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+
+_CAMERA = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_PER_CAMERA = re.compile(rf"^{NAMESPACE}/([A-Za-z][A-Za-z0-9_]*)/")
+
+
+def _check_camera(camera_id: str) -> str:
+    if not _CAMERA.match(camera_id):
+        raise ValueError(f"camera id {camera_id!r} is not a valid ROS name token "
+                         "(letters, digits, '_', starting with a letter)")
+    return camera_id
+
+
+def image_topic(camera_id: str) -> str:
+    """``/i24/<cam>/image/compressed`` (sensor_msgs/CompressedImage)."""
+    return f"{NAMESPACE}/{_check_camera(camera_id)}/image/compressed"
+
+
+def boxes_topic(camera_id: str) -> str:
+    """``/i24/<cam>/boxes_image`` (i24_msgs/ImageBoxes from the detector)."""
+    return f"{NAMESPACE}/{_check_camera(camera_id)}/boxes_image"
+
+
+def truth_boxes_topic(camera_id: str) -> str:
+    """``/i24/<cam>/truth/boxes_image``: simulated truth boxes (never read by the graph)."""
+    return f"{NAMESPACE}/{_check_camera(camera_id)}/truth/boxes_image"
+
+
+def camera_of_topic(topic: str) -> str | None:
+    """The camera id of a per-camera topic, or None."""
+    match = _PER_CAMERA.match(topic)
+    return match.group(1) if match else None
+
+
+class QosKind:
+    """Names of the project's QoS profiles."""
+
+    SENSOR = "sensor"      # images: best effort, keep last 10
+    STREAM = "stream"      # boxes, tracks: reliable, keep last 1000 (nothing dropped at 10 Hz)
+    LATCHED = "latched"    # homographies: reliable, transient local, keep last 1000
+    RECORD = "record"      # recorder subscriptions: reliable, keep all
+
+
+def qos_profile(kind: str) -> Any:
+    """The ``rclpy.qos.QoSProfile`` named ``kind`` (one of :class:`QosKind`)."""
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
+
+    reliable, volatile = ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE
+    table = {
+        QosKind.SENSOR: (ReliabilityPolicy.BEST_EFFORT, volatile, HistoryPolicy.KEEP_LAST, 10),
+        QosKind.STREAM: (reliable, volatile, HistoryPolicy.KEEP_LAST, 1000),
+        QosKind.LATCHED: (reliable, DurabilityPolicy.TRANSIENT_LOCAL, HistoryPolicy.KEEP_LAST,
+                          1000),
+        QosKind.RECORD: (reliable, volatile, HistoryPolicy.KEEP_ALL, 1000),
+    }
+    if kind not in table:
+        raise ValueError(f"unknown QoS kind {kind!r}; known: {', '.join(table)}")
+    reliability, durability, history, depth = table[kind]
+    return QoSProfile(reliability=reliability, durability=durability, history=history,
+                      depth=depth)

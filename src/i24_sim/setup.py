@@ -1,0 +1,26 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "i24_sim"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="i24 team",
+    maintainer_email="i24@example.org",
+    description="Synthetic scenarios on the I-24 geometry: SUMO traffic, drifting cameras, frames, detections, truth.",
+    license="MIT",
+    entry_points={
+        "console_scripts": [
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""i24_track: Roadway projection, trackers (SORT, IOUT, KIOU, ByteTrack, Oracle), tracker node, evaluation."""
