@@ -25,7 +25,7 @@ from rosbags.typesys.store import Typestore
 from i24_msgs_py.convert import MSG_TYPES, TypestoreBackend, from_msg, to_msg
 from i24_msgs_py.errors import BagError, I24Error, UnknownTypeError
 from i24_msgs_py.mcap_stream import McapChannel, McapMessage, McapSchema, McapStream
-from i24_msgs_py.typestore import i24_typestore, register_msgdefs
+from i24_msgs_py.typestore import deserialize_cdr, i24_typestore, register_msgdefs
 
 __all__ = ["RawMessage", "BagWriter", "BagReader"]
 
@@ -217,7 +217,7 @@ class BagReader:
             if message.msgtype not in store.types:
                 raise UnknownTypeError(message.msgtype, message.topic)
         try:
-            return store.deserialize_cdr(message.data, message.msgtype)
+            return deserialize_cdr(store, message.data, message.msgtype)
         except Exception as exc:  # rosbags raises assorted errors on malformed CDR
             raise I24Error(f"{self.path}: topic {message.topic}: cannot decode "
                            f"{message.msgtype} ({exc})") from None

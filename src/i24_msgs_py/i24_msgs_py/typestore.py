@@ -14,11 +14,12 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from i24_msgs_py.errors import I24Error
 
-__all__ = ["find_msg_dir", "i24_typestore", "register_msgdefs"]
+__all__ = ["find_msg_dir", "i24_typestore", "register_msgdefs", "deserialize_cdr"]
 
 _PACKAGE = "i24_msgs"
 
@@ -63,3 +64,29 @@ def i24_typestore() -> Any:
         {f"{_PACKAGE}/msg/{p.stem}": p.read_text() for p in sorted(msg_dir.glob("*.msg"))},
     )
     return store
+
+
+#: Fast DDS (as shipped in the Jazzy wheels) pads a serialized message to a multiple of 8 with
+#: uninitialized bytes; rosbags' own check allows only 3 trailing bytes.
+_MAX_TRAILING_PADDING = 7
+
+
+def deserialize_cdr(store: Any, data: bytes | memoryview, msgtype: str) -> Any:
+    """Deserialize little- or big-endian CDR like ``store.deserialize_cdr``, but accept the
+    up-to-7 trailing padding bytes that rclpy's serializer leaves (see above).
+
+    Raises:
+        SerdeError: on a bad encapsulation header, malformed data or a size mismatch.
+    """
+    if len(data) < 4 or bytes(data[:2]) not in {b"\x00\x00", b"\x00\x01"}:
+        raise SerdeError(f"invalid or unsupported CDR encapsulation for {msgtype!r}")
+    msgdef = store.get_msgdef(msgtype)
+    func = msgdef.deserialize_cdr_le if data[1] else msgdef.deserialize_cdr_be
+    try:
+        message, pos = func(memoryview(data)[4:], 0, msgdef.cls, store)
+    except (ValueError, UnicodeDecodeError) as exc:  # struct.error is a ValueError too
+        raise SerdeError(f"could not deserialize {msgtype!r}: {exc}") from exc
+    if pos + 4 + _MAX_TRAILING_PADDING < len(data):
+        raise SerdeError(f"CDR size mismatch for {msgtype!r}: {len(data) - 4 - pos} bytes "
+                         "left over")
+    return message
