@@ -1,0 +1,318 @@
+"""A calibrated camera network: the roadway system plus every camera-side's H and P.
+
+Loads the I-24 MOTION layout (``correspondences.json`` + ``splines.json`` as in
+``../shared/data/i24/calibration_P01_P40``) and the project's own format, and answers every
+conversion per camera-side.
+
+The project's own format is a folder with two files, never pickle:
+
+* ``calibration.json``: ``{"format": "i24-calibration", "version": 1, "eb_side": +-1,
+  "image_scale": s, "class_sizes": {name: [l, w, h]}, "sides": {name: {"camera_id",
+  "direction", "h": 3x3, "p": 3x4, "extent": [xmin, xmax, ymin, ymax] | null}}}``
+* ``roadway.npz``: ``points``, ``tangents`` (K, 2), ``ds``, ``u0`` of the median curve and,
+  if present, ``gamma_x0``, ``gamma_step``, ``gamma_eb``, ``gamma_wb``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from i24_calib.boxes import (
+    RoadwayBoxSet,
+    image_to_state_boxes,
+    roadway_to_state_corners,
+    state_corners_to_image,
+    state_to_roadway_boxes,
+)
+from i24_calib.curve import MedianCurve
+from i24_calib.roadway import RoadwaySystem
+from i24_calib.validity import Invalid
+from i24_calib.yellow import YellowLineOffsets
+from i24_msgs_py.classes import VehicleClass, class_from_name
+from i24_msgs_py.errors import I24Error
+
+__all__ = ["CameraSide", "Calibration", "load_class_sizes", "side_name"]
+
+FORMAT = "i24-calibration"
+_DIRECTIONS = {"EB": 1, "WB": -1}
+
+
+def side_name(camera_id: str, direction: int) -> str:
+    """``P01C01`` and +1 -> ``P01C01_EB``."""
+    return f"{camera_id}_{'EB' if direction > 0 else 'WB'}"
+
+
+@dataclass(frozen=True, eq=False)
+class CameraSide:
+    """One camera looking at one direction of travel.
+
+    Attributes:
+        camera_id: e.g. ``P10C01``.  direction: +1 EB, -1 WB.
+        h: (3, 3) image px -> state plane ft.  p: (3, 4) state plane (x, y, z, 1) -> image.
+        extent: roadway (xmin, xmax, ymin, ymax) ft of the field of view, if known.
+        image_pts, state_pts: (N, 2) correspondences, if known.
+    """
+
+    camera_id: str
+    direction: int
+    h: np.ndarray
+    p: np.ndarray
+    extent: tuple[float, float, float, float] | None = None
+    image_pts: np.ndarray | None = field(default=None, repr=False)
+    state_pts: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        h = np.array(self.h, dtype=np.float64).reshape(3, 3)
+        p = np.array(self.p, dtype=np.float64).reshape(3, 4)
+        object.__setattr__(self, "h", h)
+        object.__setattr__(self, "p", p)
+        if self.direction not in (1, -1):
+            raise I24Error(f"camera-side {self.camera_id}: direction must be +1 or -1")
+
+    @property
+    def name(self) -> str:
+        return side_name(self.camera_id, self.direction)
+
+    @property
+    def valid(self) -> bool:
+        """False where the homography is undefined (NaN), as for some I-24 Video sides."""
+        return bool(np.isfinite(self.h).all() and np.isfinite(self.p).all())
+
+    def scaled(self, factor: float) -> CameraSide:
+        """The same side for images resized by ``factor`` (0.5: 4K -> 1080p)."""
+        s = np.diag([factor, factor, 1.0])
+        pts = None if self.image_pts is None else self.image_pts * factor
+        return replace(self, h=self.h @ np.linalg.inv(s), p=s @ self.p, image_pts=pts)
+
+
+def load_class_sizes(path: str | Path) -> dict[VehicleClass, tuple[float, float, float]]:
+    """Per-class mean (l, w, h) ft from a fitted Kalman parameter file (``class_size``)."""
+    data = json.loads(Path(path).read_text())
+    try:
+        sizes = data["class_size"]
+    except KeyError:
+        raise I24Error(f"{path}: no 'class_size' entry") from None
+    return {class_from_name(k): (float(v[0]), float(v[1]), float(v[2])) for k, v in sizes.items()}
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """The roadway system and all camera-sides, with conversions per camera-side.
+
+    Attributes:
+        roadway: the roadway coordinate system.
+        sides: ``{"P01C01_EB": CameraSide, ...}``.
+        class_sizes: per-class mean (l, w, h) ft priors.
+        image_scale: factor from the calibration's pixels to the frames' pixels.
+    """
+
+    roadway: RoadwaySystem
+    sides: dict[str, CameraSide]
+    class_sizes: dict[VehicleClass, tuple[float, float, float]] = field(default_factory=dict)
+    image_scale: float = 1.0
+
+    # -- lookup -------------------------------------------------------------------------
+    def side(self, camera_id: str, direction: int) -> CameraSide:
+        """The camera-side, or a clear error naming it."""
+        name = side_name(camera_id, direction)
+        try:
+            return self.sides[name]
+        except KeyError:
+            raise I24Error(f"no camera-side {name} in the calibration "
+                           f"({len(self.sides)} sides)") from None
+
+    @property
+    def camera_ids(self) -> list[str]:
+        return sorted({s.camera_id for s in self.sides.values()})
+
+    # -- conversions --------------------------------------------------------------------
+    def image_to_roadway(self, camera_id: str, direction: int,
+                         corners: np.ndarray) -> RoadwayBoxSet:
+        """Image boxes (N, 8, 2) px of one camera-side -> roadway boxes (NO_HOMOGRAPHY if the
+        side's homography is undefined)."""
+        side = self.side(camera_id, direction)
+        corners = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
+        if not side.valid:
+            n = len(corners)
+            nan = np.full(n, np.nan)
+            return RoadwayBoxSet(nan, nan, nan, nan, nan, np.full(n, direction, np.int8),
+                                 np.full(n, Invalid.NO_HOMOGRAPHY, np.uint8))
+        state = image_to_state_boxes(corners, side.h, side.p)
+        return state_to_roadway_boxes(state, self.roadway)
+
+    def roadway_to_image(self, camera_id: str, direction: int, x: np.ndarray, y: np.ndarray,
+                         length: np.ndarray, width: np.ndarray, height: np.ndarray,
+                         box_direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Roadway boxes -> image corners (N, 8, 2) px in this camera-side, and reasons."""
+        side = self.side(camera_id, direction)
+        corners, reason = roadway_to_state_corners(x, y, length, width, height, box_direction,
+                                                   self.roadway)
+        if not side.valid:
+            reason = np.full_like(reason, Invalid.NO_HOMOGRAPHY)
+        return state_corners_to_image(corners, side.p), reason
+
+    # -- I/O ----------------------------------------------------------------------------
+    @classmethod
+    def load(cls, path: str | Path, **kwargs: Any) -> Calibration:
+        """Load a calibration folder: the project's own format or the I-24 MOTION layout."""
+        path = Path(path)
+        if (path / "calibration.json").is_file():
+            return cls.load_own(path)
+        if (path / "correspondences.json").is_file():
+            return cls.load_i24(path, **kwargs)
+        if not path.exists():
+            raise I24Error(f"{path}: no such calibration folder")
+        raise I24Error(f"{path}: not a calibration folder (no calibration.json or "
+                       "correspondences.json)")
+
+    @classmethod
+    def load_i24(cls, path: str | Path, *, ds: float = 1.0,
+                 yellow_dir: str | Path | None = None,
+                 kalman_params: str | Path | None = None) -> Calibration:
+        """Load ``correspondences.json`` + ``splines.json`` (I-24 MOTION layout, 4K pixels).
+
+        Args:
+            yellow_dir: folder with ``ae_cache_{EB,WB}.csv`` yellow-line points for the gamma
+                table (default: ``../aerial_yellow_line_points`` beside ``path`` if present;
+                ``False``-like ``""`` for none).
+            kalman_params: fitted Kalman parameter JSON for the class sizes (default:
+                ``../kalman_filter_params/kf_params_save4.json`` if present).
+        """
+        path = Path(path)
+        corr = _read_json(path / "correspondences.json")
+        splines = _read_json(path / "splines.json")
+        try:
+            m = splines["median_tck"]
+            tck = (np.array(m["t"]), [np.array(c) for c in m["c"]], int(m["k"]))
+        except (KeyError, TypeError) as exc:
+            raise I24Error(f"{path / 'splines.json'}: no valid 'median_tck' ({exc})") from None
+        curve = MedianCurve.from_tck(tck, float(tck[0][0]), float(tck[0][-1]), ds=ds)
+        extents = _read_extents(path / "camera_extents.config")
+        sides = {}
+        for name, entry in corr.items():
+            camera_id, _, dname = name.rpartition("_")
+            if dname not in _DIRECTIONS:
+                raise I24Error(f"{path / 'correspondences.json'}: side {name!r} does not end "
+                               "in _EB or _WB")
+            try:
+                sides[name] = CameraSide(
+                    camera_id, _DIRECTIONS[dname], np.array(entry["H"], dtype=np.float64),
+                    np.array(entry["P"], dtype=np.float64), extents.get(name),
+                    np.array(entry["corr_pts_px"], dtype=np.float64).reshape(-1, 2),
+                    np.array(entry["space_pts_ft"], dtype=np.float64).reshape(-1, 2))
+            except (KeyError, ValueError) as exc:
+                raise I24Error(f"{path / 'correspondences.json'}: side {name}: {exc}") from None
+        eb_side = _eb_side_from_points(curve, sides)
+        yellow = None
+        ydir = Path(yellow_dir) if yellow_dir else path.parent / "aerial_yellow_line_points"
+        if yellow_dir != "" and (ydir / "ae_cache_EB.csv").is_file():
+            yellow = _gamma_from_aerial(curve, ydir)
+        kp = Path(kalman_params) if kalman_params else (
+            path.parent / "kalman_filter_params" / "kf_params_save4.json")
+        sizes = load_class_sizes(kp) if kp.is_file() else {}
+        return cls(RoadwaySystem(curve, eb_side, yellow), sides, sizes)
+
+    def save(self, path: str | Path) -> None:
+        """Write the project's own format (``calibration.json`` + ``roadway.npz``)."""
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        doc = {
+            "format": FORMAT, "version": 1, "eb_side": self.roadway.eb_side,
+            "image_scale": self.image_scale,
+            "class_sizes": {c.label: list(v) for c, v in self.class_sizes.items()},
+            "sides": {n: {"camera_id": s.camera_id, "direction": s.direction,
+                          "h": _nan_list(s.h), "p": _nan_list(s.p),
+                          "extent": list(s.extent) if s.extent else None}
+                      for n, s in self.sides.items()},
+        }
+        (path / "calibration.json").write_text(json.dumps(doc, indent=1))
+        curve, yellow = self.roadway.curve, self.roadway.yellow
+        arrays: dict[str, Any] = {"points": curve.points, "tangents": curve.tangents,
+                                  "ds": curve.ds, "u0": curve.u0}
+        if yellow is not None:
+            arrays |= {"gamma_x0": yellow.x0, "gamma_step": yellow.step,
+                       "gamma_eb": yellow.gamma_eb, "gamma_wb": yellow.gamma_wb}
+        np.savez_compressed(path / "roadway.npz", **arrays)
+
+    @classmethod
+    def load_own(cls, path: str | Path) -> Calibration:
+        """Read the project's own format (see the module docstring)."""
+        path = Path(path)
+        doc = _read_json(path / "calibration.json")
+        if doc.get("format") != FORMAT:
+            raise I24Error(f"{path / 'calibration.json'}: 'format' is not {FORMAT!r}")
+        try:
+            with np.load(path / "roadway.npz", allow_pickle=False) as z:
+                curve = MedianCurve(z["points"], z["tangents"], ds=float(z["ds"]),
+                                    u0=float(z["u0"]))
+                yellow = (YellowLineOffsets(float(z["gamma_x0"]), float(z["gamma_step"]),
+                                            z["gamma_eb"], z["gamma_wb"])
+                          if "gamma_eb" in z else None)
+        except (OSError, KeyError, ValueError) as exc:
+            raise I24Error(f"{path / 'roadway.npz'}: {exc}") from None
+        sides = {}
+        for name, s in doc["sides"].items():
+            extent = tuple(s["extent"]) if s.get("extent") else None
+            sides[name] = CameraSide(s["camera_id"], int(s["direction"]), _from_list(s["h"]),
+                                     _from_list(s["p"]), extent)  # type: ignore[arg-type]
+        sizes = {class_from_name(k): tuple(v) for k, v in doc.get("class_sizes", {}).items()}
+        return cls(RoadwaySystem(curve, int(doc["eb_side"]), yellow), sides,
+                   sizes, float(doc.get("image_scale", 1.0)))  # type: ignore[arg-type]
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise I24Error(f"{path}: no such file") from None
+    except json.JSONDecodeError as exc:
+        raise I24Error(f"{path}: not valid JSON ({exc})") from None
+
+
+def _read_extents(path: Path) -> dict[str, tuple[float, float, float, float]]:
+    """``NAME=xmin,xmax,ymin,ymax`` lines (missing file: no extents)."""
+    if not path.is_file():
+        return {}
+    out = {}
+    for line in path.read_text().splitlines():
+        if "=" in line and not line.lstrip().startswith("#"):
+            name, values = line.split("=", 1)
+            nums = [float(v) for v in values.split(",")]
+            if len(nums) == 4:
+                out[name.strip()] = (nums[0], nums[1], nums[2], nums[3])
+    return out
+
+
+def _eb_side_from_points(curve: MedianCurve, sides: dict[str, CameraSide]) -> int:
+    """+1 if the EB sides' correspondence points lie left of the curve, else -1."""
+    votes = 0.0
+    for side in sides.values():
+        if side.state_pts is not None and len(side.state_pts):
+            cross = curve.closest(side.state_pts).cross
+            votes += side.direction * np.nansum(np.sign(cross))
+    return 1 if votes >= 0 else -1
+
+
+def _gamma_from_aerial(curve: MedianCurve, folder: Path) -> YellowLineOffsets:
+    from i24_calib.spline_fit import fit_line_spline, yellow_offsets
+
+    lines = []
+    for d in ("EB", "WB"):
+        pts = np.loadtxt(folder / f"ae_cache_{d}.csv", delimiter=",", skiprows=1,
+                         usecols=(0, 1))
+        lines.append(fit_line_spline(pts, reference=curve.points[0]))
+    return yellow_offsets(curve, lines[0], lines[1])
+
+
+def _nan_list(a: np.ndarray) -> list[Any]:
+    return [[None if not math.isfinite(v) else float(v) for v in row] for row in a.tolist()]
+
+
+def _from_list(rows: list[list[float | None]]) -> np.ndarray:
+    return np.array([[np.nan if v is None else v for v in row] for row in rows], dtype=float)

@@ -1,0 +1,78 @@
+"""The constant-yellow-line correction (seed, App. 1.6): roadway y is shifted so that each
+direction's yellow line sits at exactly +-12 ft, using a lookup table gamma_d(x) of the
+distance from the median to the yellow line of direction d, sampled every 5 ft of x.
+
+    y = y_raw + d (Y - gamma_d(x)),   d = sign(y_raw),  Y = 12 ft          (forward)
+    y_raw = y - d (Y - gamma_d(x)),   d = sign(y)                          (inverse)
+
+Beyond the table's x range the edge values hold (constant extrapolation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["YELLOW_LINE_Y", "YellowLineOffsets"]
+
+#: Where the yellow lines sit in corrected roadway coordinates (ft).
+YELLOW_LINE_Y = 12.0
+
+
+@dataclass(frozen=True, eq=False)
+class YellowLineOffsets:
+    """gamma_EB(x) and gamma_WB(x): unsigned median-to-yellow-line distances (ft).
+
+    Attributes:
+        x0: roadway x of the first entry (ft).  step: table spacing (ft, the seed's 5 ft).
+        gamma_eb, gamma_wb: (M,) float64 distances (ft, > 0).
+        target: the corrected yellow-line offset Y (ft).
+    """
+
+    x0: float
+    step: float
+    gamma_eb: np.ndarray
+    gamma_wb: np.ndarray
+    target: float = YELLOW_LINE_Y
+
+    def __post_init__(self) -> None:
+        eb = np.array(self.gamma_eb, dtype=np.float64)
+        wb = np.array(self.gamma_wb, dtype=np.float64)
+        if eb.ndim != 1 or eb.shape != wb.shape or eb.size < 1:
+            raise ValueError("YellowLineOffsets: gamma_eb and gamma_wb must be (M,) alike")
+        if not (np.isfinite(eb).all() and np.isfinite(wb).all() and (eb > 0).all()
+                and (wb > 0).all()):
+            raise ValueError("YellowLineOffsets: gammas must be finite and positive")
+        if not self.step > 0:
+            raise ValueError(f"YellowLineOffsets: step must be > 0, got {self.step}")
+        object.__setattr__(self, "gamma_eb", eb)
+        object.__setattr__(self, "gamma_wb", wb)
+
+    @property
+    def x(self) -> np.ndarray:
+        """(M,) roadway x of the table entries."""
+        return self.x0 + self.step * np.arange(self.gamma_eb.size)
+
+    def gamma(self, x: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """gamma_d(x) for each (x, d): linear interpolation in the table (ft)."""
+        xs = self.x
+        eb = np.interp(x, xs, self.gamma_eb)
+        wb = np.interp(x, xs, self.gamma_wb)
+        return np.where(direction > 0, eb, wb)
+
+    def shift(self, x: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """d (Y - gamma_d(x)): what the correction adds to y_raw (ft)."""
+        d = np.where(direction > 0, 1.0, -1.0)
+        return d * (self.target - self.gamma(x, d))
+
+    def to_corrected(self, x: np.ndarray, y_raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(y, ambiguous): corrected y, and where the shift flipped the side of the median."""
+        d = np.where(y_raw >= 0, 1.0, -1.0)
+        y = y_raw + self.shift(x, d)
+        return y, np.sign(y) * d < 0
+
+    def to_raw(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """y_raw from corrected y (ft)."""
+        d = np.where(y >= 0, 1.0, -1.0)
+        return y - self.shift(x, d)
