@@ -21,6 +21,7 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
+            "i24-calib = i24_calib.cli:main",
         ],
     },
 )

@@ -8,7 +8,8 @@ The project's own format is a folder with two files, never pickle:
 
 * ``calibration.json``: ``{"format": "i24-calibration", "version": 1, "eb_side": +-1,
   "image_scale": s, "class_sizes": {name: [l, w, h]}, "sides": {name: {"camera_id",
-  "direction", "h": 3x3, "p": 3x4, "extent": [xmin, xmax, ymin, ymax] | null}}}``
+  "direction", "h": 3x3, "p": 3x4, "extent": [xmin, xmax, ymin, ymax] | null,
+  "image_pts": [[x, y], ...] | null, "state_pts": [[x, y], ...] | null}}}`` (NaN as null)
 * ``roadway.npz``: ``points``, ``tangents`` (K, 2), ``ds``, ``u0`` of the median curve and,
   if present, ``gamma_x0``, ``gamma_step``, ``gamma_eb``, ``gamma_wb``.
 """
@@ -228,7 +229,9 @@ class Calibration:
             "class_sizes": {c.label: list(v) for c, v in self.class_sizes.items()},
             "sides": {n: {"camera_id": s.camera_id, "direction": s.direction,
                           "h": _nan_list(s.h), "p": _nan_list(s.p),
-                          "extent": list(s.extent) if s.extent else None}
+                          "extent": list(s.extent) if s.extent else None,
+                          "image_pts": None if s.image_pts is None else s.image_pts.tolist(),
+                          "state_pts": None if s.state_pts is None else s.state_pts.tolist()}
                       for n, s in self.sides.items()},
         }
         (path / "calibration.json").write_text(json.dumps(doc, indent=1))
@@ -259,8 +262,10 @@ class Calibration:
         sides = {}
         for name, s in doc["sides"].items():
             extent = tuple(s["extent"]) if s.get("extent") else None
+            pts = [None if s.get(k) is None else np.array(s[k], dtype=np.float64).reshape(-1, 2)
+                   for k in ("image_pts", "state_pts")]
             sides[name] = CameraSide(s["camera_id"], int(s["direction"]), _from_list(s["h"]),
-                                     _from_list(s["p"]), extent)  # type: ignore[arg-type]
+                                     _from_list(s["p"]), extent, *pts)  # type: ignore[arg-type]
         sizes = {class_from_name(k): tuple(v) for k, v in doc.get("class_sizes", {}).items()}
         return cls(RoadwaySystem(curve, int(doc["eb_side"]), yellow), sides,
                    sizes, float(doc.get("image_scale", 1.0)))  # type: ignore[arg-type]

@@ -58,11 +58,9 @@ class RoadwaySystem:
         """State plane (N, 2) ft -> roadway (x, y) ft with validity reasons."""
         closest = self.curve.closest(points)
         y = self.eb_side * closest.cross
-        reason = closest.reason
         if self.yellow is not None:
-            y, ambiguous = self.yellow.to_corrected(closest.u, y)
-            reason = np.where((reason == 0) & ambiguous, np.uint8(Invalid.INSIDE_MEDIAN), reason)
-        return RoadwayPoints(x=closest.u, y=y, reason=reason.astype(np.uint8))
+            y = self.yellow.to_corrected(closest.u, y)
+        return RoadwayPoints(x=closest.u, y=y, reason=closest.reason)
 
     def roadway_to_state(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Roadway (x, y) ft of shape (N,) -> state plane (N, 2) ft and reasons (N,).

@@ -19,9 +19,8 @@ class Invalid(IntEnum):
     TOO_FAR = 4            # farther from the median than the system's max offset
     BEYOND_CURVATURE = 5   # farther from the median than the local radius of curvature
     NO_CONVERGENCE = 6     # the closest-point refinement did not reach the tolerance
-    INSIDE_MEDIAN = 7      # between the yellow lines where the yellow-line shift is ambiguous
-    NO_HOMOGRAPHY = 8      # the camera-side has no valid homography
-    ABOVE_HORIZON = 9      # an image point whose ray does not meet the road plane
+    NO_HOMOGRAPHY = 7      # the camera-side has no valid homography
+    ABOVE_HORIZON = 8      # an image point whose ray does not meet the road plane
 
 
 def first_reason(*reasons: np.ndarray) -> np.ndarray:

@@ -1,9 +1,13 @@
 """The constant-yellow-line correction (seed, App. 1.6): roadway y is shifted so that each
-direction's yellow line sits at exactly +-12 ft, using a lookup table gamma_d(x) of the
+direction's yellow line sits at exactly +-Y = +-12 ft, using a lookup table gamma_d(x) of the
 distance from the median to the yellow line of direction d, sampled every 5 ft of x.
 
-    y = y_raw + d (Y - gamma_d(x)),   d = sign(y_raw),  Y = 12 ft          (forward)
-    y_raw = y - d (Y - gamma_d(x)),   d = sign(y)                          (inverse)
+Outside the yellow lines (where vehicles are) the shift is the seed's constant one; inside
+the median strip it is linear, so that the map stays continuous and one-to-one even where
+gamma_d > Y (the real I-24 table reaches 12.003 ft)::
+
+    |y_raw| >= gamma_d:  y = y_raw + d (Y - gamma_d(x))        d = sign(y_raw)
+    |y_raw| <  gamma_d:  y = y_raw * Y / gamma_d(x)
 
 Beyond the table's x range the edge values hold (constant extrapolation).
 """
@@ -61,18 +65,16 @@ class YellowLineOffsets:
         wb = np.interp(x, xs, self.gamma_wb)
         return np.where(direction > 0, eb, wb)
 
-    def shift(self, x: np.ndarray, direction: np.ndarray) -> np.ndarray:
-        """d (Y - gamma_d(x)): what the correction adds to y_raw (ft)."""
-        d = np.where(direction > 0, 1.0, -1.0)
-        return d * (self.target - self.gamma(x, d))
-
-    def to_corrected(self, x: np.ndarray, y_raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(y, ambiguous): corrected y, and where the shift flipped the side of the median."""
+    def to_corrected(self, x: np.ndarray, y_raw: np.ndarray) -> np.ndarray:
+        """Corrected y (ft) from the distance to the median y_raw (ft)."""
         d = np.where(y_raw >= 0, 1.0, -1.0)
-        y = y_raw + self.shift(x, d)
-        return y, np.sign(y) * d < 0
+        gamma = self.gamma(x, d)
+        return np.where(np.abs(y_raw) >= gamma, y_raw + d * (self.target - gamma),
+                        y_raw * (self.target / gamma))
 
     def to_raw(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """y_raw from corrected y (ft)."""
+        """y_raw (ft) from corrected y (ft): the inverse of :meth:`to_corrected`."""
         d = np.where(y >= 0, 1.0, -1.0)
-        return y - self.shift(x, d)
+        gamma = self.gamma(x, d)
+        return np.where(np.abs(y) >= self.target, y - d * (self.target - gamma),
+                        y * (gamma / self.target))
