@@ -116,8 +116,9 @@ def test_round_trip_over_the_whole_spline_including_the_kink(
 def test_image_state_image_round_trip(refit: Calibration, index: int, a: float,
                                       b: float) -> None:
     side = refit.sides[sorted(refit.sides)[index]]
-    lo, hi = side.image_pts.min(axis=0), side.image_pts.max(axis=0)
-    px = np.array([[lo[0] + a * (hi[0] - lo[0]), lo[1] + b * (hi[1] - lo[1])]])
+    pts = side.image_pts  # a blend of two ground points stays on the ground (below horizon)
+    i, j = int(a * (len(pts) - 1)), int(b * (len(pts) - 1))
+    px = (0.3 + 0.4 * a) * pts[i:i + 1] + (0.7 - 0.4 * a) * pts[j:j + 1]
     state, w = apply_homography(side.h, px)
     back = project_to_image(side.p, np.column_stack([state, [0.0]]))
     assert w[0] > 0 and np.linalg.norm(back - px) <= 0.01
