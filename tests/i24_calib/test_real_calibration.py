@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from i24_calib.calibration import Calibration
 from i24_calib.curve import MedianCurve
-from i24_calib.homography import apply_homography, project_to_image
+from i24_calib.homography import apply_homography, in_front, project_to_image
 from i24_calib.refit import rebuild_p, refit_calibration
 from i24_calib.spline_fit import fit_median
 
@@ -54,6 +54,7 @@ def test_up_projects_upward_for_every_stored_p(real_calibration: Calibration) ->
         raised = ground + [0.0, 0.0, 10.0]
         rows = project_to_image(side.p, raised)[:, 1] - project_to_image(side.p, ground)[:, 1]
         assert (rows < 0).all(), side.name
+        assert in_front(side.p, ground).all(), side.name
 
 
 def test_p_rebuilt_from_vanishing_point_and_scale(real_calibration: Calibration) -> None:
@@ -119,9 +120,10 @@ def test_image_state_image_round_trip(refit: Calibration, index: int, a: float,
     pts = side.image_pts  # a blend of two ground points stays on the ground (below horizon)
     i, j = int(a * (len(pts) - 1)), int(b * (len(pts) - 1))
     px = (0.3 + 0.4 * a) * pts[i:i + 1] + (0.7 - 0.4 * a) * pts[j:j + 1]
-    state, w = apply_homography(side.h, px)
-    back = project_to_image(side.p, np.column_stack([state, [0.0]]))
-    assert w[0] > 0 and np.linalg.norm(back - px) <= 0.01
+    state, _ = apply_homography(side.h, px)
+    ground = np.column_stack([state, [0.0]])
+    back = project_to_image(side.p, ground)
+    assert in_front(side.p, ground)[0] and np.linalg.norm(back - px) <= 0.01
 
 
 def test_yellow_lines_at_12_ft_after_correction(real_calibration: Calibration,

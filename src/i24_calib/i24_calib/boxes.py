@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from i24_calib.homography import apply_homography, project_to_image
+from i24_calib.homography import apply_homography, in_front, project_to_image
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 
@@ -35,7 +35,7 @@ __all__ = [
 
 BOTTOM = np.array([0, 1, 2, 3])  # fbr fbl bbr bbl
 TOP = np.array([4, 5, 6, 7])     # ftr ftl btr btl (each above the matching bottom corner)
-_GAUSS_NEWTON_STEPS = 3
+_GAUSS_NEWTON_STEPS = 2
 _MIN_FOOTPRINT_FT2 = 1.0
 
 
@@ -93,24 +93,27 @@ def _fit_height(p: np.ndarray, footprint: np.ndarray, tops: np.ndarray) -> np.nd
 
 
 def _polygon_area(quad: np.ndarray) -> np.ndarray:
-    """Area (N,) of the quadrilateral fbr, fbl, bbl, bbr (ft^2)."""
-    ring = quad[:, [0, 1, 3, 2]]
-    x, y = ring[..., 0], ring[..., 1]
-    return 0.5 * np.abs((x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1))
+    """Area (N,) of the quadrilateral fbr, fbl, bbl, bbr (ft^2), by the shoelace formula."""
+    x, y = quad[..., 0], quad[..., 1]
+    # ring order 0 -> 1 -> 3 -> 2: diagonals (0, 3) and (1, 2)
+    return 0.5 * np.abs((x[:, 0] - x[:, 3]) * (y[:, 1] - y[:, 2])
+                        - (x[:, 1] - x[:, 2]) * (y[:, 0] - y[:, 3]))
 
 
 def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray) -> StateBoxes:
     """Image boxes (N, 8, 2) px -> footprints on the road plane and heights (App. 1.2)."""
     c = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
     finite = np.isfinite(c).all(axis=(1, 2))
-    c = np.where(finite[:, None, None], c, 0.0)
-    footprint, w = apply_homography(h, c[:, BOTTOM])
+    if not finite.all():
+        c = np.where(finite[:, None, None], c, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
+        footprint, _ = apply_homography(h, c[:, BOTTOM])
         height = _fit_height(p, footprint, c[:, TOP])
     reason = np.zeros(len(c), dtype=np.uint8)
     area = _polygon_area(footprint)
     reason[~(area > _MIN_FOOTPRINT_FT2) | ~np.isfinite(height)] = Invalid.DEGENERATE
-    reason[(w <= 0).any(axis=1)] = Invalid.ABOVE_HORIZON
+    front = in_front(p, np.concatenate([footprint, np.zeros((*footprint.shape[:2], 1))], -1))
+    reason[~front.all(axis=1)] = Invalid.ABOVE_HORIZON
     reason[~finite] = Invalid.NONFINITE
     bad = reason != 0
     footprint = np.where(bad[:, None, None], np.nan, footprint)
@@ -137,9 +140,11 @@ def state_to_roadway_boxes(boxes: StateBoxes, system: RoadwaySystem) -> RoadwayB
     reason = np.where(boxes.reason != 0, boxes.reason, reason)
     degenerate = (reason == 0) & ~((length > 0) & (width > 0) & (boxes.height > 0))
     reason = np.where(degenerate, np.uint8(Invalid.DEGENERATE), reason).astype(np.uint8)
-    return RoadwayBoxSet(x=x, y=0.5 * (yb + yf), length=length, width=width,
-                         height=boxes.height.astype(np.float64), direction=direction,
-                         reason=reason)
+    bad = reason != 0
+    x, y, length, width, height = (np.where(bad, np.nan, a) for a in
+                                   (x, 0.5 * (yb + yf), length, width, boxes.height))
+    return RoadwayBoxSet(x=x, y=y, length=length, width=width, height=height,
+                         direction=direction, reason=reason)
 
 
 def roadway_to_state_corners(x: np.ndarray, y: np.ndarray, length: np.ndarray,

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +41,8 @@ from i24_msgs_py.errors import I24Error
 __all__ = ["CameraSide", "Calibration", "load_class_sizes", "side_name"]
 
 FORMAT = "i24-calibration"
+#: Boxes converted per block: small enough for the temporaries to stay in cache.
+_CHUNK = 8192
 _DIRECTIONS = {"EB": 1, "WB": -1}
 
 
@@ -144,8 +146,11 @@ class Calibration:
             nan = np.full(n, np.nan)
             return RoadwayBoxSet(nan, nan, nan, nan, nan, np.full(n, direction, np.int8),
                                  np.full(n, Invalid.NO_HOMOGRAPHY, np.uint8))
-        state = image_to_state_boxes(corners, side.h, side.p)
-        return state_to_roadway_boxes(state, self.roadway)
+        parts = [state_to_roadway_boxes(image_to_state_boxes(chunk, side.h, side.p),
+                                        self.roadway)
+                 for chunk in np.array_split(corners, max(1, -(-len(corners) // _CHUNK)))]
+        return parts[0] if len(parts) == 1 else RoadwayBoxSet(
+            *(np.concatenate([getattr(r, f.name) for r in parts]) for f in fields(RoadwayBoxSet)))
 
     def roadway_to_image(self, camera_id: str, direction: int, x: np.ndarray, y: np.ndarray,
                          length: np.ndarray, width: np.ndarray, height: np.ndarray,

@@ -23,7 +23,7 @@ import numpy as np
 
 from i24_calib.calibration import Calibration
 from i24_calib.geodesy import lonlat_to_state, state_to_lonlat
-from i24_calib.homography import apply_homography, project_to_image
+from i24_calib.homography import apply_homography, in_front, project_to_image
 from i24_calib.refit import refit_calibration
 from i24_calib.validity import Invalid, describe
 from i24_msgs_py.arrays import CORNER_NAMES
@@ -183,8 +183,9 @@ def _points_to_state(cal: Calibration, src: str, pts: np.ndarray,
     s = cal.side(*_side_of(cal, side))
     if not s.valid:
         return np.full((len(pts), 2), np.nan), np.full(len(pts), Invalid.NO_HOMOGRAPHY, np.uint8)
-    out, w = apply_homography(s.h, pts[:, :2])
-    return out, np.where(w > 0, 0, Invalid.ABOVE_HORIZON).astype(np.uint8)
+    out, _ = apply_homography(s.h, pts[:, :2])
+    front = in_front(s.p, np.column_stack([out, np.zeros(len(out))]))
+    return out, np.where(front, 0, Invalid.ABOVE_HORIZON).astype(np.uint8)
 
 
 def _state_to_points(cal: Calibration, dst: str, xy: np.ndarray, z: np.ndarray,
@@ -203,6 +204,8 @@ def _state_to_points(cal: Calibration, dst: str, xy: np.ndarray, z: np.ndarray,
 
 def _cmd_convert(args: argparse.Namespace) -> int:
     cal = Calibration.load(args.calibration)
+    if "image" in (args.src, args.dst):
+        _side_of(cal, args.side)
     if args.boxes:
         return _convert_boxes(cal, args)
     has_z = args.src == "state" and args.dst == "image"

@@ -225,5 +225,5 @@ class MedianCurve:
         ]
         for cond, code in reversed(conditions):
             reason[cond] = code
-        return ClosestPoints(u=u, cross=np.where(finite, cross, np.nan), radius=radius,
-                             reason=reason)
+        return ClosestPoints(u=np.where(finite, u, np.nan), cross=np.where(finite, cross, np.nan),
+                             radius=radius, reason=reason)

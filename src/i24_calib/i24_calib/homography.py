@@ -21,6 +21,7 @@ __all__ = [
     "HomographyFit",
     "apply_homography",
     "project_to_image",
+    "in_front",
     "fit_homography",
     "vanishing_point",
     "fit_z_scale",
@@ -32,8 +33,8 @@ def apply_homography(h: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.
     """Map (..., 2) points through a 3x3 homography.
 
     Returns:
-        (mapped (..., 2), w (...)): w is the homogeneous scale; w <= 0 means the point lies
-        behind the mapping (e.g. an image point above the horizon for H).
+        (mapped (..., 2), w (...)): w is the homogeneous scale (its sign depends on how h is
+        scaled; use :func:`in_front` to tell pixels above the horizon).
     """
     p = np.asarray(points, dtype=np.float64)
     w = h[2, 0] * p[..., 0] + h[2, 1] * p[..., 1] + h[2, 2]
@@ -48,6 +49,18 @@ def project_to_image(p: np.ndarray, xyz: np.ndarray) -> np.ndarray:
     rows = [p[r, 0] * q[..., 0] + p[r, 1] * q[..., 1] + p[r, 2] * q[..., 2] + p[r, 3]
             for r in range(3)]
     return np.stack([rows[0] / rows[2], rows[1] / rows[2]], axis=-1)
+
+
+def in_front(p: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+    """True where world points (..., 3) lie in front of the camera of P (positive depth).
+
+    The sign of depth is sign(det(P[:, :3])) * (P X)_3 (Hartley & Zisserman, eq. 6.15), so it
+    does not depend on how P or H happen to be scaled.  A pixel above the horizon maps through
+    H to a road point behind the camera.
+    """
+    q = np.asarray(xyz, dtype=np.float64)
+    w = p[2, 0] * q[..., 0] + p[2, 1] * q[..., 1] + p[2, 2] * q[..., 2] + p[2, 3]
+    return np.sign(np.linalg.det(p[:, :3])) * w > 0
 
 
 def _normalizer(points: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ Beyond the table's x range the edge values hold (constant extrapolation).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -60,10 +61,19 @@ class YellowLineOffsets:
 
     def gamma(self, x: np.ndarray, direction: np.ndarray) -> np.ndarray:
         """gamma_d(x) for each (x, d): linear interpolation in the table (ft)."""
-        xs = self.x
-        eb = np.interp(x, xs, self.gamma_eb)
-        wb = np.interp(x, xs, self.gamma_wb)
-        return np.where(direction > 0, eb, wb)
+        table = self._table
+        s = np.clip((np.asarray(x, dtype=np.float64) - self.x0) / self.step, 0,
+                    table.shape[1] - 1)
+        i = np.minimum(s.astype(np.int64), table.shape[1] - 2)
+        row = (np.asarray(direction) <= 0).astype(np.int64)  # 0: EB, 1: WB
+        lo, hi = table[row, i], table[row, i + 1]
+        return lo + (s - i) * (hi - lo)
+
+    @cached_property
+    def _table(self) -> np.ndarray:
+        """(2, max(M, 2)) rows EB, WB (a one-entry table is repeated)."""
+        table = np.stack([self.gamma_eb, self.gamma_wb])
+        return table if table.shape[1] > 1 else np.repeat(table, 2, axis=1)
 
     def to_corrected(self, x: np.ndarray, y_raw: np.ndarray) -> np.ndarray:
         """Corrected y (ft) from the distance to the median y_raw (ft)."""
