@@ -64,7 +64,7 @@ class YellowLineOffsets:
         table = self._table
         s = np.clip((np.asarray(x, dtype=np.float64) - self.x0) / self.step, 0,
                     table.shape[1] - 1)
-        i = np.minimum(s.astype(np.int64), table.shape[1] - 2)
+        i = np.minimum(np.nan_to_num(s).astype(np.int64), table.shape[1] - 2)  # NaN x: NaN out
         row = (np.asarray(direction) <= 0).astype(np.int64)  # 0: EB, 1: WB
         lo, hi = table[row, i], table[row, i + 1]
         return lo + (s - i) * (hi - lo)
