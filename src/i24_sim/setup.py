@@ -21,6 +21,7 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
+            "i24-sim = i24_sim.cli:main",
         ],
     },
 )

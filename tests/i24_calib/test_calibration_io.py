@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from i24_calib.calibration import Calibration, load_class_sizes
-from i24_msgs_py.classes import VehicleClass
+from i24_msgs_py.classes import MEAN_SIZE_FT, VehicleClass
 from i24_msgs_py.errors import I24Error
 
 
@@ -50,3 +50,5 @@ def test_class_sizes_from_the_fitted_parameters(i24_data: Path) -> None:
     sizes = load_class_sizes(i24_data / "kalman_filter_params" / "kf_params_save4.json")
     assert sizes[VehicleClass.SEDAN] == pytest.approx((14.988, 5.763, 5.640), abs=1e-3)
     assert len(sizes) == 8
+    for cls, size in MEAN_SIZE_FT.items():  # the embedded copy of the class table
+        assert sizes[cls] == pytest.approx(size, abs=1e-5)

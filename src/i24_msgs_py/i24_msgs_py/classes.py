@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["VehicleClass", "CLASS_NAMES", "class_from_name", "NUM_CLASSES"]
+__all__ = ["VehicleClass", "CLASS_NAMES", "MEAN_SIZE_FT", "class_from_name", "NUM_CLASSES"]
 
 
 class VehicleClass(IntEnum):
@@ -40,6 +40,19 @@ CLASS_NAMES: dict[VehicleClass, str] = {
     VehicleClass.TRAILER: "trailer",
 }
 NUM_CLASSES = len(VehicleClass)
+
+#: Mean (length, width, height) ft per class, as fitted by the I-24 authors
+#: (``class_size`` of ``kalman_filter_params/kf_params_save4.json``; a test checks the copy).
+MEAN_SIZE_FT: dict[VehicleClass, tuple[float, float, float]] = {
+    VehicleClass.SEDAN: (14.988182, 5.762736, 5.640231),
+    VehicleClass.MIDSIZE: (15.212268, 6.157264, 6.133475),
+    VehicleClass.VAN: (18.579582, 7.101073, 6.856659),
+    VehicleClass.PICKUP: (20.831322, 6.952858, 6.435376),
+    VehicleClass.SEMI: (69.652565, 9.147411, 18.205000),
+    VehicleClass.TRUCK: (38.864735, 8.273844, 10.660969),
+    VehicleClass.MOTORCYCLE: (7.569653, 3.301581, 1.320440),
+    VehicleClass.TRAILER: (25.100164, 7.573835, 7.057938),
+}
 
 _ALIASES = {"truck": VehicleClass.TRUCK, "truck (other)": VehicleClass.TRUCK}
 

@@ -1,0 +1,50 @@
+"""``i24-sim SCENARIO.yaml --seed N --out BAG``: generate a synthetic scenario deterministically."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from i24_msgs_py.cli import run_cli
+from i24_sim.generate import generate
+from i24_sim.scenario import load_scenario
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="i24-sim", description=__doc__.split("\n\n")[0])
+    p.add_argument("scenario", type=Path, nargs="?", help="scenario YAML (default: built-in)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--out", type=Path, required=True, help="output folder (must not exist)")
+    p.add_argument("--duration", type=float, help="override duration_s")
+    p.add_argument("--no-render", action="store_true", help="skip the camera frames")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    return p
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    args = _parser().parse_args(argv)
+    overrides: dict[str, object] = {}
+    if args.duration is not None:
+        overrides["duration_s"] = args.duration
+    if args.no_render:
+        overrides["render"] = {"enabled": False}
+    scenario = load_scenario(args.scenario, **overrides)
+    result = generate(scenario, args.seed, args.out, progress=not args.quiet)
+    secs = ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
+    print(f"i24-sim: wrote {result.path}: {result.frames} frames x {result.cameras} cameras, "
+          f"{result.detections} detections, {result.truth_boxes} truth boxes, "
+          f"{result.traffic.vehicles} vehicles ({secs})")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``i24-sim``."""
+    return run_cli("i24-sim", _main, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,109 @@
+"""Cameras over time: poles sway (the seed's "sunflower effect"), so every camera's true P(t)
+drifts from the reference calibration annotators fitted at the start.
+
+Per pole, a small world-frame rotation about the camera centre,
+``delta(t) = tilt_rate * t * a + fluctuation * sum_k b_k sin(2 pi t / T_k + phi_k)``
+(a, b_k random unit axes, T_k around the configured period), is shared by every camera on
+the pole.  The reference H is fitted to the true P(0)'s images of lane-marking corners plus
+pixel noise, as an annotator would.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from i24_calib.homography import fit_homography
+from i24_calib.pinhole import PinholeCamera
+from i24_calib.refit import rebuild_p
+from i24_sim.geometry import SimCamera, Site
+from i24_sim.scenario import DriftConfig
+
+__all__ = ["PoleSway", "DriftModel", "reference_calibration"]
+
+_N_HARMONICS = 3
+
+
+@dataclass(frozen=True)
+class PoleSway:
+    """Rotation-vector model of one pole: ``rotvec(t) = rate * t + sum amp_k sin(w_k t + ph_k)``.
+
+    Attributes:
+        rate: (3,) rad/s.  amps: (K, 3) rad.  omegas: (K,) rad/s.  phases: (K,) rad.
+    """
+
+    rate: np.ndarray
+    amps: np.ndarray
+    omegas: np.ndarray
+    phases: np.ndarray
+
+    def rotvec(self, t: float) -> np.ndarray:
+        """(3,) rotation vector (rad) at ``t`` s after the start."""
+        wave = np.sin(self.omegas * t + self.phases) - np.sin(self.phases)  # 0 at t = 0
+        return self.rate * t + (self.amps * wave[:, None]).sum(axis=0)
+
+
+def _unit(rng: np.random.Generator, n: int) -> np.ndarray:
+    v = rng.standard_normal((n, 3))
+    v[:, 2] *= 0.3  # poles lean more than they twist
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+class DriftModel:
+    """True P(t) of every camera: its rest pose rotated by its pole's sway."""
+
+    def __init__(self, site: Site, cfg: DriftConfig, seed: int) -> None:
+        rng = np.random.default_rng([seed, 24])
+        self.cameras = {c.camera_id: c for c in site.cameras}
+        self.sway: dict[int, PoleSway] = {}
+        for pole in sorted({c.pole for c in site.cameras}):
+            periods = cfg.fluctuation_period_s * rng.uniform(0.6, 1.6, _N_HARMONICS)
+            self.sway[pole] = PoleSway(
+                rate=_unit(rng, 1)[0] * cfg.tilt_rad_per_hour / 3600.0,
+                amps=_unit(rng, _N_HARMONICS) * cfg.fluctuation_rad / np.sqrt(_N_HARMONICS),
+                omegas=2 * np.pi / periods, phases=rng.uniform(0, 2 * np.pi, _N_HARMONICS))
+
+    def camera(self, camera_id: str, t: float) -> PinholeCamera:
+        """The pinhole camera ``camera_id`` at ``t`` s after the start."""
+        sim: SimCamera = self.cameras[camera_id]
+        rest = sim.camera
+        rot = cv2.Rodrigues(self.sway[sim.pole].rotvec(t))[0]
+        r = rest.r @ rot.T  # world rotated about the camera centre
+        return PinholeCamera(rest.k, r, -r @ rest.centre, rest.width, rest.height)
+
+    def p(self, camera_id: str, t: float) -> np.ndarray:
+        return self.camera(camera_id, t).p
+
+
+def _marking_points(site: Site, cam: SimCamera, direction: int) -> np.ndarray:
+    """State plane corners of the lane dashes (10 ft every 40 ft) inside the camera-side view."""
+    lo, hi, _, _ = cam.extent[direction]
+    starts = np.arange(np.ceil(lo / 40.0) * 40.0, hi - 10.0, 40.0)
+    ys = direction * (12.0 + site.lane_width * np.arange(1, site.lanes))
+    x = np.concatenate([starts, starts + 10.0])
+    gx, gy = np.meshgrid(x, ys)
+    state, _ = site.roadway.roadway_to_state(gx.ravel(), gy.ravel())
+    return state
+
+
+def reference_calibration(site: Site, drift: DriftModel, noise_px: float,
+                          seed: int) -> dict[tuple[str, int], tuple[np.ndarray, np.ndarray]]:
+    """``{(camera_id, direction): (H, P)}`` fitted to noisy lane-marking clicks on P(0)."""
+    rng = np.random.default_rng([seed, 7])
+    out = {}
+    for cam in site.cameras:
+        true0 = drift.camera(cam.camera_id, 0.0)
+        for direction in sorted(cam.extent):
+            ground = _marking_points(site, cam, direction)
+            pix, depth = true0.project(np.column_stack([ground, np.zeros(len(ground))]))
+            keep = depth > 0
+            if keep.sum() < 6:
+                continue
+            clicks = pix[keep] + noise_px * rng.standard_normal(pix[keep].shape)
+            fit = fit_homography(clicks, ground[keep])
+            heights = np.linspace(3.0, 15.0, keep.sum())
+            out[(cam.camera_id, direction)] = (fit.h, rebuild_p(fit.h_inv, true0.p,
+                                                                ground[keep], heights))
+    return out

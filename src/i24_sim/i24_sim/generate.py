@@ -1,0 +1,213 @@
+"""Generate one scenario into a rosbag2 folder (``i24-sim``).
+
+Contents of the output folder ``OUT``:
+
+* the bag (``metadata.yaml`` + ``OUT.mcap``): per camera ``/i24/<cam>/image/compressed``
+  (JPEG frames), ``/i24/<cam>/boxes_image`` (simulated detections) and
+  ``/i24/<cam>/truth/boxes_image`` (truth pixel boxes; confidences = visible fraction);
+  ``/i24/homography`` (reference H/P per camera-side); ``/i24/truth/tracks`` (exact truth of
+  every vehicle) and ``/i24/gps/tracks`` (the instrumented subset, with GPS artifacts);
+* ``truth.npz``: exact truth rows, the instrumented ids and every camera's true P per frame;
+* ``calibration/``: the reference calibration in i24_calib's own format;
+* ``manifest.json``: scenario, seed, versions, counts.
+Same scenario and seed give identical detections and truth.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import platform
+import time
+from dataclasses import dataclass
+from importlib.metadata import version
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from i24_calib.boxes import roadway_to_state_corners
+from i24_calib.calibration import Calibration, CameraSide
+from i24_msgs_py.arrays import (
+    Direction,
+    HomographyRecord,
+    HomographySource,
+    ImageBoxesArray,
+    TracksArray,
+    TrackStatus,
+)
+from i24_msgs_py.bag import BagWriter
+from i24_msgs_py.classes import MEAN_SIZE_FT
+from i24_msgs_py.errors import BagError
+from i24_msgs_py.topics import boxes_topic, image_topic, truth_boxes_topic
+from i24_sim.detector_model import simulate_detections
+from i24_sim.drift import DriftModel, reference_calibration
+from i24_sim.geometry import Site, builtin_site, calibration_site
+from i24_sim.gps import gps_positions, instrumented_vehicles
+from i24_sim.render import make_texture, render_frame
+from i24_sim.scenario import Scenario
+from i24_sim.traffic import Trajectories, TrafficStats, simulate_traffic
+from i24_sim.views import project_view
+
+__all__ = ["TRUTH_TOPIC", "GPS_TOPIC", "GenerationResult", "generate"]
+
+TRUTH_TOPIC = "/i24/truth/tracks"
+GPS_TOPIC = "/i24/gps/tracks"
+_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class GenerationResult:
+    """What was written and how long it took."""
+
+    path: Path
+    frames: int
+    cameras: int
+    detections: int
+    truth_boxes: int
+    traffic: TrafficStats
+    seconds: dict[str, float]
+
+
+def _site(scenario: Scenario) -> Site:
+    if scenario.road.source == "builtin":
+        return builtin_site(scenario.road)
+    return calibration_site(scenario.road)
+
+
+def _reference(site: Site, scenario: Scenario, drift: DriftModel, seed: int) -> Calibration:
+    ref = reference_calibration(site, drift, scenario.drift.reference_noise_px, seed)
+    sides = {}
+    for cam in site.cameras:
+        for d, ext in cam.extent.items():
+            if (cam.camera_id, d) in ref:
+                h, p = ref[(cam.camera_id, d)]
+                side = CameraSide(cam.camera_id, d, h, p, ext)
+                sides[side.name] = side
+    return Calibration(site.roadway, sides, dict(MEAN_SIZE_FT))
+
+
+def _tracks(traj: Trajectories, rows: np.ndarray, stamp: int, x: np.ndarray | None = None,
+            y: np.ndarray | None = None) -> TracksArray:
+    n = len(rows)
+    return TracksArray(
+        stamp_ns=stamp, ids=traj.vid[rows].astype(np.uint64),
+        x=traj.x[rows] if x is None else x, y=traj.y[rows] if y is None else y,
+        length=traj.length[rows], width=traj.width[rows], height=traj.height[rows],
+        speed=traj.speed[rows] * traj.direction[rows], direction=traj.direction[rows],
+        classes=traj.cls[rows], confidences=np.ones(n),
+        status=np.full(n, TrackStatus.CONFIRMED))
+
+
+def generate(scenario: Scenario, seed: int, out: str | Path,
+             progress: bool = True) -> GenerationResult:
+    """Simulate ``scenario`` with ``seed`` and write everything to the folder ``out``."""
+    out = Path(out)
+    if out.exists():
+        raise BagError(out, "exists already; not overwriting (remove it or choose another)")
+    seconds: dict[str, float] = {}
+    t0 = time.perf_counter()
+    site = _site(scenario)
+    drift = DriftModel(site, scenario.drift, seed)
+    reference = _reference(site, scenario, drift, seed)
+    seconds["geometry"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    traj, stats = simulate_traffic(scenario, site, seed, progress)
+    seconds["traffic"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    textures = ({c.camera_id: make_texture(site, c, seed) for c in site.cameras}
+                if scenario.render.enabled else {})
+    seconds["textures"] = time.perf_counter() - t0
+    instrumented = instrumented_vehicles(traj, scenario.gps, seed)
+    gps_rows = np.flatnonzero(np.isin(traj.vid, instrumented))
+    gps_x, gps_y = gps_positions(traj, gps_rows, scenario.gps, scenario.fps, seed)
+    gps_frame = traj.frame[gps_rows]
+    start_ns = int(scenario.start_time_s * _NS)
+    cams = list(site.cameras)
+    true_p = np.zeros((len(cams), scenario.n_frames, 3, 4))
+    counts = {"detections": 0, "truth": 0}
+    t0 = time.perf_counter()
+    with BagWriter(out) as writer:
+        for side in reference.sides.values():
+            writer.write("/i24/homography", start_ns, HomographyRecord(
+                side.camera_id, Direction(side.direction), side.h, side.p, start_ns, 0,
+                HomographySource.REFERENCE, True))
+        for k in tqdm(range(scenario.n_frames), desc="frames", unit="frame",
+                      disable=not progress):
+            stamp = start_ns + int(round(k * _NS / scenario.fps))
+            rows = traj.at_frame(k)
+            writer.write(TRUTH_TOPIC, stamp, _tracks(traj, rows, stamp))
+            g = np.flatnonzero(gps_frame == k)
+            writer.write(GPS_TOPIC, stamp, _tracks(traj, gps_rows[g], stamp, gps_x[g], gps_y[g]))
+            corners_world, _ = roadway_to_state_corners(
+                traj.x[rows], traj.y[rows], traj.length[rows], traj.width[rows],
+                traj.height[rows], traj.direction[rows], site.roadway)
+            for ci, cam in enumerate(cams):
+                camera = drift.camera(cam.camera_id, k / scenario.fps)
+                true_p[ci, k] = camera.p
+                _write_camera_frame(writer, scenario, cam, camera, textures, traj, rows,
+                                    corners_world, stamp, seed, ci, k, counts)
+    seconds["frames"] = time.perf_counter() - t0
+    reference.save(out / "calibration")
+    np.savez_compressed(out / "truth.npz", **{f.name: getattr(traj, f.name)
+                                              for f in dataclasses.fields(traj)},
+                        instrumented=instrumented, camera_ids=np.array(site.camera_ids),
+                        true_p=true_p, fps=scenario.fps, start_ns=start_ns)
+    result = GenerationResult(out, scenario.n_frames, len(cams), counts["detections"],
+                              counts["truth"], stats, seconds)
+    _manifest(out, scenario, seed, result, site)
+    return result
+
+
+def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,  # noqa: ANN001
+                        textures: dict, traj: Trajectories, rows: np.ndarray,
+                        corners_world: np.ndarray, stamp: int, seed: int, ci: int, k: int,
+                        counts: dict[str, int]) -> None:
+    view = project_view(camera, corners_world, traj.direction[rows], traj.x[rows], cam.extent)
+    classes = traj.cls[rows][view.rows]
+    rng = np.random.default_rng([seed, ci, k])
+    det_corners, det_cls, det_conf = simulate_detections(
+        view, classes, scenario.detections, rng, (camera.width, camera.height))
+    writer.write(boxes_topic(cam.camera_id), stamp, ImageBoxesArray(
+        stamp_ns=stamp, camera_id=cam.camera_id, corners=det_corners, classes=det_cls,
+        confidences=det_conf))
+    writer.write(truth_boxes_topic(cam.camera_id), stamp, ImageBoxesArray(
+        stamp_ns=stamp, camera_id=cam.camera_id, corners=view.corners, classes=classes,
+        confidences=view.visible))
+    counts["detections"] += len(det_cls)
+    counts["truth"] += len(classes)
+    if textures:
+        frame = render_frame(textures[cam.camera_id], camera, view.drawn_corners,
+                             traj.cls[rows][view.drawn], scenario.render, rng)
+        ok, jpeg = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY,
+                                                scenario.render.jpeg_quality])
+        assert ok
+        msg = writer.store.types["sensor_msgs/msg/CompressedImage"](
+            header=writer.store.types["std_msgs/msg/Header"](
+                stamp=writer.store.types["builtin_interfaces/msg/Time"](
+                    sec=stamp // _NS, nanosec=stamp % _NS), frame_id=cam.camera_id),
+            format="jpeg", data=jpeg.reshape(-1))
+        writer.write(image_topic(cam.camera_id), stamp, msg,
+                     msgtype="sensor_msgs/msg/CompressedImage")
+
+
+def _manifest(out: Path, scenario: Scenario, seed: int, result: GenerationResult,
+              site: Site) -> None:
+    doc = {
+        "scenario": dataclasses.asdict(scenario), "seed": seed,
+        "versions": {p: version(p) for p in ("numpy", "opencv-python-headless", "eclipse-sumo",
+                                             "rosbags")} | {"python": platform.python_version()},
+        "counts": {"frames": result.frames, "cameras": result.cameras,
+                   "detections": result.detections, "truth_boxes": result.truth_boxes,
+                   "vehicles": result.traffic.vehicles,
+                   "lane_changes": result.traffic.lane_changes,
+                   "collisions": result.traffic.collisions,
+                   "teleports": result.traffic.teleports},
+        "cameras": {c.camera_id: {"pole": c.pole, "extent": {("EB" if d > 0 else "WB"): e
+                                                              for d, e in c.extent.items()}}
+                    for c in site.cameras},
+        "covered_x_ft": site.covered_x,
+        "seconds": result.seconds,
+    }
+    (out / "manifest.json").write_text(json.dumps(doc, indent=1, default=str))

@@ -1,0 +1,272 @@
+"""Scenario files: a validated, typed description of one synthetic run (``scenarios/*.yaml``).
+
+Every section is a frozen dataclass; unknown keys, wrong types and out-of-range values raise
+:class:`ScenarioError` naming the key (``traffic.demand_veh_h: must be > 0``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from i24_msgs_py.errors import I24Error
+
+__all__ = [
+    "ScenarioError",
+    "RoadConfig",
+    "TrafficConfig",
+    "DriftConfig",
+    "RenderConfig",
+    "DetectionConfig",
+    "GpsConfig",
+    "Scenario",
+    "load_scenario",
+]
+
+
+class ScenarioError(I24Error, ValueError):
+    """A scenario file is invalid; the message names the file and key."""
+
+
+def _positive(name: str, value: float, strict: bool = True) -> None:
+    if not (value > 0 if strict else value >= 0):
+        raise ScenarioError(f"{name}: must be {'>' if strict else '>='} 0, got {value}")
+
+
+def _fraction(name: str, value: float) -> None:
+    if not 0.0 <= value <= 1.0:
+        raise ScenarioError(f"{name}: must be in [0, 1], got {value}")
+
+
+@dataclass(frozen=True)
+class RoadConfig:
+    """Where the cameras are.
+
+    ``source: builtin`` makes a curved freeway by code; ``source: calibration`` uses a real
+    calibration folder (``calibration``) and the named ``cameras`` on it.
+    """
+
+    source: str = "builtin"
+    calibration: str = ""
+    cameras: tuple[str, ...] = ()
+    poles: int = 4
+    cameras_per_pole: int = 3
+    pole_spacing_ft: float = 600.0
+    camera_height_ft: float = 110.0
+    length_ft: float = 6000.0
+    curve_radius_ft: float = 6000.0
+    yellow_offset_ft: float = 10.0
+    lanes: int = 4
+    lane_width_ft: float = 12.0
+    image_width: int = 960
+    image_height: int = 540
+    focal_px: float = 1000.0
+
+    def validate(self) -> None:
+        if self.source not in ("builtin", "calibration"):
+            raise ScenarioError(f"road.source: must be 'builtin' or 'calibration', got "
+                                f"{self.source!r}")
+        if self.source == "calibration" and not (self.calibration and self.cameras):
+            raise ScenarioError("road.calibration and road.cameras are needed with "
+                                "source: calibration")
+        for name in ("poles", "cameras_per_pole", "lanes", "image_width", "image_height"):
+            _positive(f"road.{name}", getattr(self, name))
+        for name in ("pole_spacing_ft", "camera_height_ft", "length_ft", "curve_radius_ft",
+                     "yellow_offset_ft", "lane_width_ft", "focal_px"):
+            _positive(f"road.{name}", getattr(self, name))
+
+
+@dataclass(frozen=True)
+class TrafficConfig:
+    """SUMO demand: flows per direction and a temporary bottleneck that makes a wave."""
+
+    demand_veh_h: float = 5500.0
+    warmup_s: float = 150.0
+    class_mix: dict[str, float] = field(default_factory=lambda: {
+        "sedan": 0.45, "midsize": 0.25, "van": 0.06, "pickup": 0.12, "semi": 0.08,
+        "truck": 0.03, "motorcycle": 0.01})
+    bottleneck_x_ft: float = 4200.0
+    bottleneck_speed_mph: float = 10.0
+    bottleneck_lanes_closed: int = 2
+    bottleneck_start_s: float = -110.0   # relative to the recording start (warm-up < 0)
+    bottleneck_duration_s: float = 100.0
+    speed_limit_mph: float = 70.0
+
+    def validate(self) -> None:
+        _positive("traffic.demand_veh_h", self.demand_veh_h)
+        _positive("traffic.warmup_s", self.warmup_s, strict=False)
+        _positive("traffic.speed_limit_mph", self.speed_limit_mph)
+        _positive("traffic.bottleneck_speed_mph", self.bottleneck_speed_mph)
+        _positive("traffic.bottleneck_duration_s", self.bottleneck_duration_s, strict=False)
+        _positive("traffic.bottleneck_lanes_closed", self.bottleneck_lanes_closed, strict=False)
+        if not self.class_mix or any(v < 0 for v in self.class_mix.values()):
+            raise ScenarioError("traffic.class_mix: needs non-negative shares")
+
+
+@dataclass(frozen=True)
+class DriftConfig:
+    """Pole sway: a slow tilt plus minute-scale fluctuations (radians of camera rotation)."""
+
+    tilt_rad_per_hour: float = 0.004
+    fluctuation_rad: float = 0.0015
+    fluctuation_period_s: float = 90.0
+    reference_noise_px: float = 1.0
+
+    def validate(self) -> None:
+        for name in ("tilt_rad_per_hour", "fluctuation_rad", "reference_noise_px"):
+            _positive(f"drift.{name}", getattr(self, name), strict=False)
+        _positive("drift.fluctuation_period_s", self.fluctuation_period_s)
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """Frames: JPEG images per camera (``enabled: false`` writes detections only)."""
+
+    enabled: bool = True
+    jpeg_quality: int = 75
+    noise_sigma: float = 2.0
+    blur: bool = False
+
+    def validate(self) -> None:
+        if not 1 <= self.jpeg_quality <= 100:
+            raise ScenarioError(f"render.jpeg_quality: must be in [1, 100], got "
+                                f"{self.jpeg_quality}")
+        _positive("render.noise_sigma", self.noise_sigma, strict=False)
+
+
+@dataclass(frozen=True)
+class DetectionConfig:
+    """How the simulated detector errs."""
+
+    corner_noise_px: float = 1.5
+    miss_rate: float = 0.03
+    far_miss_rate: float = 0.25
+    far_range_ft: float = 600.0
+    occluded_miss_rate: float = 0.6
+    false_positives_per_frame: float = 0.2
+    duplicate_rate: float = 0.03
+    class_confusion: float = 0.05
+    min_visible_fraction: float = 0.25
+
+    def validate(self) -> None:
+        for name in ("miss_rate", "far_miss_rate", "occluded_miss_rate", "duplicate_rate",
+                     "class_confusion", "min_visible_fraction"):
+            _fraction(f"detections.{name}", getattr(self, name))
+        for name in ("corner_noise_px", "false_positives_per_frame"):
+            _positive(f"detections.{name}", getattr(self, name), strict=False)
+        _positive("detections.far_range_ft", self.far_range_ft)
+
+
+@dataclass(frozen=True)
+class GpsConfig:
+    """GPS truth artifacts of the instrumented subset (seed: ~1 s dropouts, small bias)."""
+
+    instrumented_fraction: float = 0.1
+    dropout_rate_per_s: float = 0.02
+    dropout_s: float = 1.0
+    bias_ft: float = 1.0
+
+    def validate(self) -> None:
+        _fraction("gps.instrumented_fraction", self.instrumented_fraction)
+        for name in ("dropout_rate_per_s", "dropout_s", "bias_ft"):
+            _positive(f"gps.{name}", getattr(self, name), strict=False)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One synthetic run."""
+
+    name: str = "default"
+    duration_s: float = 60.0
+    fps: float = 10.0
+    start_time_s: float = 1_700_000_000.0
+    road: RoadConfig = field(default_factory=RoadConfig)
+    traffic: TrafficConfig = field(default_factory=TrafficConfig)
+    drift: DriftConfig = field(default_factory=DriftConfig)
+    render: RenderConfig = field(default_factory=RenderConfig)
+    detections: DetectionConfig = field(default_factory=DetectionConfig)
+    gps: GpsConfig = field(default_factory=GpsConfig)
+
+    def validate(self) -> None:
+        _positive("duration_s", self.duration_s)
+        _positive("fps", self.fps)
+        if self.fps not in (1.0, 2.0, 5.0, 10.0, 15.0, 30.0):
+            raise ScenarioError(f"fps: must be one of 1, 2, 5, 10, 15, 30, got {self.fps}")
+        for part in (self.road, self.traffic, self.drift, self.render, self.detections,
+                     self.gps):
+            part.validate()
+
+    @property
+    def n_frames(self) -> int:
+        return int(round(self.duration_s * self.fps))
+
+
+def _build(cls: type, data: Any, where: str) -> Any:
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where or 'scenario'}: must be a mapping")
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ScenarioError(f"{where + '.' if where else ''}{unknown[0]}: unknown key "
+                            f"(known: {', '.join(sorted(known))})")
+    kwargs = {}
+    for key, value in data.items():
+        name = f"{where}.{key}" if where else key
+        kwargs[key] = _convert(hints[key], value, name)
+    return cls(**kwargs)
+
+
+def _convert(hint: Any, value: Any, name: str) -> Any:
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, value, name)
+    origin = typing.get_origin(hint)
+    try:
+        if hint is bool:
+            if not isinstance(value, bool):
+                raise TypeError
+            return value
+        if hint in (int, float, str):
+            if hint is not str and isinstance(value, bool):
+                raise TypeError
+            out = hint(value)
+            if hint is int and out != value:
+                raise TypeError
+            return out
+        if origin is tuple:
+            return tuple(str(v) for v in value)
+        if origin is dict:
+            return {str(k): float(v) for k, v in dict(value).items()}
+        if isinstance(hint, types.UnionType):
+            return value
+    except (TypeError, ValueError):
+        pass
+    else:
+        return value
+    raise ScenarioError(f"{name}: expected {getattr(hint, '__name__', hint)}, got {value!r}")
+
+
+def load_scenario(path: str | Path | None = None, **overrides: Any) -> Scenario:
+    """Read and validate a scenario YAML file (None: the built-in default)."""
+    data: dict[str, Any] = {}
+    if path is not None:
+        path = Path(path)
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except FileNotFoundError:
+            raise ScenarioError(f"{path}: no such scenario file") from None
+        except yaml.YAMLError as exc:
+            raise ScenarioError(f"{path}: not valid YAML ({exc})") from None
+    data.update(overrides)
+    try:
+        scenario = _build(Scenario, data, "")
+        scenario.validate()
+    except ScenarioError as exc:
+        raise ScenarioError(f"{path or 'scenario'}: {exc}") from None
+    return scenario
