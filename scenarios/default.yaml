@@ -21,7 +21,7 @@ traffic:
   bottleneck_duration_s: 100.0
 drift:
   tilt_rad_per_hour: 0.004
-  fluctuation_rad: 0.0015
+  fluctuation_rad: 0.003
   fluctuation_period_s: 90.0
   reference_noise_px: 1.0
 render:

@@ -8,7 +8,11 @@ from pathlib import Path
 
 import pytest
 
+from i24_calib.calibration import Calibration
+from i24_calib.roadway import RoadwaySystem
 from i24_msgs_py.env import configure_ros_environment
+
+from .geometry_fixtures import make_circle_calibration, make_circle_system
 
 configure_ros_environment()
 
@@ -49,3 +53,15 @@ def i24_data() -> Path:
 def mot_reference() -> Path:
     """``../shared/data/mot_reference`` (see :func:`require_data`)."""
     return require_data("mot_reference")
+
+
+@pytest.fixture(scope="session")
+def circle_system() -> RoadwaySystem:
+    """A 4,000 ft arc of radius 3,000 ft with a yellow-line table (exact answers)."""
+    return make_circle_system()
+
+
+@pytest.fixture(scope="session")
+def circle_calibration(circle_system: RoadwaySystem) -> Calibration:
+    """One pole, an EB and a WB camera with a consistent H and P over the arc."""
+    return make_circle_calibration(circle_system)

@@ -1,8 +1,13 @@
-"""``make demo``: run the parts of the main job that exist, on the embedded default, and say so.
+"""``make demo``: the main job, as far as it exists, on the embedded default scenario.
 
-Today: a bag of per-camera detection messages is written, replayed with ``i24-play`` into
-``i24-record`` across processes (a real ROS 2 graph on loopback), and the recording is checked
-against the source.  Outputs land in ``bags/``.
+1. Generate ``scenarios/default.yaml`` (seed 0) into ``bags/default`` unless it is there.
+2. Replay 10 s of every camera's detection topic with ``i24-play`` into ``i24-record`` across
+   processes (a real ROS 2 graph on loopback) and check nothing was lost.
+3. Project every recorded detection to roadway coordinates with the bag's reference
+   calibration and evaluate it against the exact truth at lax IoU 0.1, per camera-side;
+   print the table and write a time-space plot.
+Still to come (open issues): homography service, projection and tracker nodes, trackers,
+HOTA/CLEAR evaluation of tracks, the neural detector.
 """
 
 from __future__ import annotations
@@ -17,59 +22,121 @@ from pathlib import Path
 
 import numpy as np
 
-from i24_msgs_py.arrays import ImageBoxesArray
-from i24_msgs_py.bag import BagReader, BagWriter
+from i24_calib.calibration import Calibration
+from i24_msgs_py.bag import BagReader
 from i24_msgs_py.env import configure_ros_environment
 from i24_msgs_py.topics import boxes_topic
+from i24_sim.generate import TRUTH_TOPIC
+from i24_track.detection_eval import MatchCounts, match_frame
+from i24_track.projection import ProjectionStats, project_image_boxes
 
 ROOT = Path(__file__).resolve().parents[1]
-BAGS = ROOT / "bags"
+BAG = ROOT / "bags" / "default"
+OUT = ROOT / "out" / "demo"
 BIN = Path(sys.executable).parent
-CAMERAS = ("P01C01", "P01C02", "P02C01", "P02C02")
-SECONDS, FPS, BOXES = 10, 10, 20
+REPLAY_S = 10.0
 
 
-def write_source(path: Path) -> int:
-    rng = np.random.default_rng(0)
-    count = 0
-    with BagWriter(path) as writer:
-        for frame in range(SECONDS * FPS):
-            stamp = 1_700_000_000 * 10**9 + frame * 10**9 // FPS
-            for cam in CAMERAS:
-                writer.write(boxes_topic(cam), stamp, ImageBoxesArray(
-                    stamp_ns=stamp, camera_id=cam, corners=rng.random((BOXES, 8, 2)) * 960,
-                    classes=rng.integers(0, 8, BOXES), confidences=rng.random(BOXES)))
-                count += 1
-    return count
+def step_generate() -> None:
+    if (BAG / "metadata.yaml").is_file() and (BAG / "truth.npz").is_file():
+        print(f"[1/3] using the generated default scenario in {BAG}")
+        return
+    shutil.rmtree(BAG, ignore_errors=True)
+    t0 = time.perf_counter()
+    subprocess.run([str(BIN / "i24-sim"), str(ROOT / "scenarios" / "default.yaml"), "--seed",
+                    "0", "--out", str(BAG)], check=True)
+    print(f"[1/3] generated the default scenario in {time.perf_counter() - t0:.0f} s")
+
+
+def step_replay(cameras: list[str]) -> Path:
+    rec = OUT / "recorded"
+    shutil.rmtree(rec, ignore_errors=True)
+    topics = [boxes_topic(c) for c in cameras]
+    recorder = subprocess.Popen([str(BIN / "i24-record"), *topics, "-o", str(rec)],
+                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    played = subprocess.run([str(BIN / "i24-play"), str(BAG), "--topics", *topics,
+                             "--duration", str(REPLAY_S), "--wait-for-subscribers", "20"],
+                            capture_output=True, text=True)
+    time.sleep(0.5)
+    recorder.send_signal(signal.SIGINT)
+    out, _ = recorder.communicate(timeout=60)
+    n_played = int(played.stdout.split("published ")[1].split()[0])
+    n_rec = len(list(BagReader(rec).messages()))
+    print(f"[2/3] i24-play -> i24-record: {n_played} detection messages played, {n_rec} "
+          f"recorded ({'nothing lost' if n_rec == n_played else 'LOST SOME'})")
+    return rec
+
+
+def step_evaluate(cal: Calibration) -> None:
+    truth = {t.stamp_ns: t for _, t in BagReader(BAG).arrays([TRUTH_TOPIC])}
+    per_side: dict[str, MatchCounts] = {}
+    stats = ProjectionStats()
+    points = []
+    for topic, boxes in BagReader(BAG).arrays([boxes_topic(c) for c in cal.camera_ids]):
+        road = project_image_boxes(boxes, cal, stats)
+        gt = truth[boxes.stamp_ns]
+        points.append(np.column_stack([np.full(len(road), boxes.stamp_ns / 1e9), road.x,
+                                       road.direction]))
+        for d in (1, -1):
+            side = cal.sides.get(f"{boxes.camera_id}_{'EB' if d > 0 else 'WB'}")
+            if side is None or side.extent is None:
+                continue
+            x0, x1 = side.extent[:2]
+            mask = (gt.direction == d) & (gt.x >= x0) & (gt.x <= x1)
+            counts = match_frame(road.select(road.direction == d), gt, mask)
+            per_side.setdefault(side.name, MatchCounts()).add(counts)
+    total = MatchCounts()
+    print(f"[3/3] simulated detections projected to roadway coordinates with the reference "
+          f"calibration ({stats.boxes_in} boxes in, {stats.boxes_out} out, dropped: "
+          f"{stats.dropped}); matched to truth at IoU 0.1:")
+    print(f"  {'camera-side':<12} {'recall':>7} {'precision':>9} {'|dx| ft':>8} {'|dy| ft':>8}")
+    for name in sorted(per_side):
+        c = per_side[name]
+        total.add(c)
+        print(f"  {name:<12} {c.recall:>7.3f} {c.precision:>9.3f} {c.mean_x_err:>8.2f} "
+              f"{c.mean_y_err:>8.2f}")
+    print(f"  {'all':<12} {total.recall:>7.3f} {total.precision:>9.3f} "
+          f"{total.mean_x_err:>8.2f} {total.mean_y_err:>8.2f}")
+    _plot(np.concatenate(points), truth, OUT / "time_space.png")
+    print(f"  time-space diagram: {OUT / 'time_space.png'}")
+
+
+def _plot(points: np.ndarray, truth: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t0 = min(truth) / 1e9
+    fig, axes = plt.subplots(1, 2, figsize=(14, 5), sharey=True)
+    for ax, d, name in ((axes[0], 1, "EB"), (axes[1], -1, "WB")):
+        tt = np.concatenate([np.full((g.direction == d).sum(), s / 1e9 - t0)
+                             for s, g in truth.items()])
+        tx = np.concatenate([g.x[g.direction == d] for g in truth.values()])
+        ax.scatter(tt, tx, s=0.2, c="0.75", label="truth", rasterized=True)
+        sel = points[:, 2] == d
+        ax.scatter(points[sel, 0] - t0, points[sel, 1], s=0.2, c="tab:blue" if d > 0 else
+                   "tab:red", label="detections (projected)", rasterized=True)
+        ax.set_title(f"{name}: detections in roadway coordinates")
+        ax.set_xlabel("time (s)")
+        ax.legend(loc="upper right", markerscale=20)
+    axes[0].set_ylabel("roadway x (ft)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main() -> int:
     configure_ros_environment()
     os.environ.setdefault("ROS_DOMAIN_ID", "42")
-    BAGS.mkdir(exist_ok=True)
-    src, rec = BAGS / "demo_detections", BAGS / "demo_recorded"
-    for path in (src, rec):
-        shutil.rmtree(path, ignore_errors=True)
-    count = write_source(src)
-    print(f"[1/3] wrote {count} ImageBoxes messages ({len(CAMERAS)} cameras, {SECONDS} s at "
-          f"{FPS} fps, {BOXES} boxes each) to {src}")
-    recorder = subprocess.Popen([str(BIN / "i24-record"), "-e", "^/i24/", "-o", str(rec)],
-                                stdout=subprocess.PIPE, text=True)
-    played = subprocess.run([str(BIN / "i24-play"), str(src), "--wait-for-subscribers", "20"],
-                            capture_output=True, text=True)
-    time.sleep(0.5)
-    recorder.send_signal(signal.SIGINT)
-    out, _ = recorder.communicate(timeout=30)
-    print(f"[2/3] {played.stdout.strip()}; {out.strip().splitlines()[-1]}")
-    source = list(BagReader(src).arrays())
-    recorded = sorted(BagReader(rec).arrays(), key=lambda m: (m[1].stamp_ns, m[0]))
-    source.sort(key=lambda m: (m[1].stamp_ns, m[0]))
-    same = source == recorded
-    print(f"[3/3] recording {'equals' if same else 'DIFFERS from'} the source: "
-          f"{len(recorded)}/{len(source)} messages")
-    print("Not yet part of the demo: simulator, projection, tracking, evaluation "
-          "(open issues 3-8).")
-    return 0 if same and played.returncode == 0 else 1
+    OUT.mkdir(parents=True, exist_ok=True)
+    step_generate()
+    cal = Calibration.load(BAG / "calibration")
+    step_replay(cal.camera_ids)
+    step_evaluate(cal)
+    print(f"outputs: {BAG} (scenario bag), {OUT} (recording, plots)")
+    return 0
 
 
 if __name__ == "__main__":

@@ -27,8 +27,7 @@ def test_roadway_box_corners_roadway_round_trip(circle_calibration: Calibration,
                                                 dx: float, lane_y: float, length: float,
                                                 width: float, height: float) -> None:
     # Boxes lie wholly outside the yellow lines (|y| >= 12 + w/2), where vehicles drive.
-    box = _box(2000.0 + 250 * direction + dx, direction * lane_y, length, width, height,
-               direction)
+    box = _box(2250.0 + dx, direction * lane_y, length, width, height, direction)
     corners, reason = circle_calibration.roadway_to_image("P01C01", direction, *box)
     assert reason[0] == 0
     back = circle_calibration.image_to_roadway("P01C01", direction, corners)

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 
-from .conftest import ARC_FT, RADIUS_FT, circle_curve
+from ..geometry_fixtures import ARC_FT, RADIUS_FT, circle_curve
 
 
 def test_closest_point_on_a_circle_is_exact() -> None:

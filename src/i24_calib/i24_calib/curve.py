@@ -107,7 +107,7 @@ class MedianCurve:
     def _eval_xy(self, u: np.ndarray, order: int) -> list[np.ndarray]:
         """[x, y, x', y', x'', y''] (up to ``order``) at u (N,), as 1-D arrays."""
         s = (u - self.u0) * (1.0 / self.ds)
-        i = np.floor(s).astype(np.int64)
+        i = np.floor(np.nan_to_num(s)).astype(np.int64)  # NaN u: NaN out (t stays NaN)
         np.clip(i, 0, len(self.points) - 2, out=i)
         t = s - i
         out = []

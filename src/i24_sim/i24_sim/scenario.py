@@ -114,7 +114,7 @@ class DriftConfig:
     """Pole sway: a slow tilt plus minute-scale fluctuations (radians of camera rotation)."""
 
     tilt_rad_per_hour: float = 0.004
-    fluctuation_rad: float = 0.0015
+    fluctuation_rad: float = 0.003
     fluctuation_period_s: float = 90.0
     reference_noise_px: float = 1.0
 
