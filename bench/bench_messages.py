@@ -21,7 +21,6 @@ import sys
 import time
 
 import numpy as np
-
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.convert import from_msg, to_msg
 from i24_msgs_py.env import configure_ros_environment

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy
 
-__all__ = ["fix_exported_include_paths", "build_package", "main"]
+__all__ = ["build_package", "fix_exported_include_paths", "main"]
 
 ROOT = Path(__file__).resolve().parents[1]
 INTERFACE_PACKAGES = ("i24_msgs",)

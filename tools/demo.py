@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from i24_calib.calibration import Calibration
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.env import configure_ros_environment

@@ -7,14 +7,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from i24_calib.boxes import image_to_state_boxes
 from i24_calib.calibration import Calibration, CameraSide
 from i24_calib.validity import Invalid
 from i24_msgs_py.errors import I24Error
 
 
-def _box(x: float, y: float, length: float, width: float, height: float, d: int):  # noqa: ANN202
+def _box(x: float, y: float, length: float, width: float, height: float, d: int):
     return (np.array([x]), np.array([y]), np.array([length]), np.array([width]),
             np.array([height]), np.array([d], np.int8))
 

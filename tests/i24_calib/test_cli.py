@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from i24_calib.calibration import Calibration
 
 BIN = Path(sys.executable).parent / "i24-calib"

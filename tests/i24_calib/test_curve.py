@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 
@@ -38,7 +37,7 @@ def test_state_roadway_state_round_trip(x: float, y: float) -> None:
     assert np.linalg.norm(back - state) <= 0.01
 
 
-def _xy(rp):  # noqa: ANN001, ANN202
+def _xy(rp):
     return rp.x, rp.y
 
 

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.bag import BagReader, BagWriter
 
@@ -80,7 +79,7 @@ def test_sigterm_closes_a_readable_bag(tmp_path: Path, ros_domain: int) -> None:
     player.communicate(timeout=30)
     assert recorder.returncode == 0, stderr
     written = int(stdout.split("wrote ")[1].split(" ")[0])
-    assert 0 < written
+    assert written > 0
     assert len(list(BagReader(out).messages())) == written  # everything received is in it
 
 

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
-
 from i24_sim.generate import GenerationResult, generate
 from i24_sim.scenario import Scenario, load_scenario
 

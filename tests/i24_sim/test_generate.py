@@ -8,7 +8,6 @@ import json
 import cv2
 import numpy as np
 import pytest
-
 from i24_calib.calibration import Calibration
 from i24_calib.homography import apply_homography, project_to_image
 from i24_msgs_py.bag import BagReader
@@ -144,9 +143,8 @@ def _background(run: GenerationResult, cam: str) -> np.ndarray:
     from i24_sim.scenario import RenderConfig, load_scenario
 
     manifest = json.loads((run.path / "manifest.json").read_text())
-    scenario = load_scenario(**{k: v for k, v in manifest["scenario"].items()
-                                if k not in ("road", "traffic", "drift", "render",
-                                             "detections", "gps")}, road=manifest["scenario"]["road"])
+    scenario = load_scenario(road=manifest["scenario"]["road"],
+                             drift=manifest["scenario"]["drift"])
     site = builtin_site(scenario.road)
     sim_cam = next(c for c in site.cameras if c.camera_id == cam)
     camera = DriftModel(site, scenario.drift, manifest["seed"]).camera(cam, 2.0)
@@ -174,7 +172,7 @@ def test_lane_dashes_where_the_geometry_says(small_run: GenerationResult,
 
 
 def test_same_seed_gives_identical_output(small_scenario: Scenario, small_run: GenerationResult,
-                                          tmp_path) -> None:  # noqa: ANN001
+                                          tmp_path) -> None:
     import dataclasses
 
     quick = dataclasses.replace(small_scenario, render=dataclasses.replace(

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from i24_sim.scenario import ScenarioError, load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
@@ -14,7 +13,8 @@ REPO = Path(__file__).resolve().parents[2]
 def test_default_file_matches_the_built_in_default() -> None:
     from_file = load_scenario(REPO / "scenarios" / "default.yaml")
     assert from_file == load_scenario()
-    assert from_file.n_frames == 600 and from_file.road.poles * from_file.road.cameras_per_pole == 12
+    road = from_file.road
+    assert from_file.n_frames == 600 and road.poles * road.cameras_per_pole == 12
 
 
 @pytest.mark.parametrize(("text", "message"), [

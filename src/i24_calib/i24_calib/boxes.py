@@ -25,12 +25,12 @@ from i24_calib.validity import Invalid
 __all__ = [
     "BOTTOM",
     "TOP",
-    "StateBoxes",
     "RoadwayBoxSet",
+    "StateBoxes",
     "image_to_state_boxes",
-    "state_to_roadway_boxes",
     "roadway_to_state_corners",
     "state_corners_to_image",
+    "state_to_roadway_boxes",
 ]
 
 BOTTOM = np.array([0, 1, 2, 3])  # fbr fbl bbr bbl

@@ -23,6 +23,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from i24_msgs_py.classes import VehicleClass, class_from_name
+from i24_msgs_py.errors import I24Error
 
 from i24_calib.boxes import (
     RoadwayBoxSet,
@@ -35,10 +37,8 @@ from i24_calib.curve import MedianCurve
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 from i24_calib.yellow import YellowLineOffsets
-from i24_msgs_py.classes import VehicleClass, class_from_name
-from i24_msgs_py.errors import I24Error
 
-__all__ = ["CameraSide", "Calibration", "load_class_sizes", "side_name"]
+__all__ = ["Calibration", "CameraSide", "load_class_sizes", "side_name"]
 
 FORMAT = "i24-calibration"
 #: Boxes converted per block: small enough for the temporaries to stay in cache.

@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 
 from i24_calib.validity import Invalid
 
-__all__ = ["MedianCurve", "ClosestPoints"]
+__all__ = ["ClosestPoints", "MedianCurve"]
 
 _NEWTON_STEPS = 6
 

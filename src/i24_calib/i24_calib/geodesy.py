@@ -7,7 +7,7 @@ from functools import lru_cache
 import numpy as np
 from pyproj import Transformer
 
-__all__ = ["STATE_PLANE_EPSG", "state_to_lonlat", "lonlat_to_state"]
+__all__ = ["STATE_PLANE_EPSG", "lonlat_to_state", "state_to_lonlat"]
 
 STATE_PLANE_EPSG = 2274
 

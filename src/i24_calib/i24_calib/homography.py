@@ -20,12 +20,12 @@ from scipy.optimize import least_squares
 __all__ = [
     "HomographyFit",
     "apply_homography",
-    "project_to_image",
-    "in_front",
-    "fit_homography",
-    "vanishing_point",
-    "fit_z_scale",
     "build_p",
+    "fit_homography",
+    "fit_z_scale",
+    "in_front",
+    "project_to_image",
+    "vanishing_point",
 ]
 
 

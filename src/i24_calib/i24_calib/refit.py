@@ -22,7 +22,7 @@ from i24_calib.homography import (
     vanishing_point,
 )
 
-__all__ = ["SideFit", "vertical_lines_from_p", "rebuild_p", "refit_side", "refit_calibration"]
+__all__ = ["SideFit", "rebuild_p", "refit_calibration", "refit_side", "vertical_lines_from_p"]
 
 _LINE_HEIGHT_FT = 10.0
 

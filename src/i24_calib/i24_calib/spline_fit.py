@@ -20,7 +20,7 @@ from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 from i24_calib.yellow import YellowLineOffsets
 
-__all__ = ["fit_line_spline", "fit_median", "yellow_offsets", "MedianFit"]
+__all__ = ["MedianFit", "fit_line_spline", "fit_median", "yellow_offsets"]
 
 KNOT_SPACING_FT = 200.0
 MIDPOINT_STEP_FT = 1.0

@@ -25,12 +25,12 @@ __all__ = [
     "CORNER_NAMES",
     "ColumnSpec",
     "Direction",
+    "HomographyRecord",
     "HomographySource",
-    "TrackStatus",
     "ImageBoxesArray",
     "RoadwayBoxesArray",
+    "TrackStatus",
     "TracksArray",
-    "HomographyRecord",
 ]
 
 CORNER_NAMES: tuple[str, ...] = ("fbr", "fbl", "bbr", "bbl", "ftr", "ftl", "btr", "btl")

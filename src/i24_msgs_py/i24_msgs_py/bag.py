@@ -27,7 +27,7 @@ from i24_msgs_py.errors import BagError, I24Error, UnknownTypeError
 from i24_msgs_py.mcap_stream import McapChannel, McapMessage, McapSchema, McapStream
 from i24_msgs_py.typestore import deserialize_cdr, i24_typestore, register_msgdefs
 
-__all__ = ["RawMessage", "BagWriter", "BagReader"]
+__all__ = ["BagReader", "BagWriter", "RawMessage"]
 
 
 @dataclass(frozen=True)

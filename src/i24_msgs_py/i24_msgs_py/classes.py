@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["VehicleClass", "CLASS_NAMES", "MEAN_SIZE_FT", "class_from_name", "NUM_CLASSES"]
+__all__ = ["CLASS_NAMES", "MEAN_SIZE_FT", "NUM_CLASSES", "VehicleClass", "class_from_name"]
 
 
 class VehicleClass(IntEnum):

@@ -31,13 +31,13 @@ from i24_msgs_py.errors import FieldError
 
 __all__ = [
     "MSG_TYPES",
+    "RCLPY",
     "MessageBackend",
     "RclpyBackend",
     "TypestoreBackend",
-    "RCLPY",
-    "to_msg",
     "from_msg",
     "stamp_to_ns",
+    "to_msg",
 ]
 
 #: Container class -> fully qualified ROS message type.

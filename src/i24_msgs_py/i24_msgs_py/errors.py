@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["I24Error", "FieldError", "BagError", "UnknownTypeError"]
+__all__ = ["BagError", "FieldError", "I24Error", "UnknownTypeError"]
 
 
 class I24Error(Exception):

@@ -21,7 +21,7 @@ import zstandard
 
 from i24_msgs_py.errors import BagError
 
-__all__ = ["MAGIC", "McapSchema", "McapChannel", "McapMessage", "McapStream"]
+__all__ = ["MAGIC", "McapChannel", "McapMessage", "McapSchema", "McapStream"]
 
 MAGIC = b"\x89MCAP0\r\n"
 _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END = (

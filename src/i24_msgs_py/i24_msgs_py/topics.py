@@ -9,19 +9,19 @@ import re
 from typing import Any
 
 __all__ = [
-    "NAMESPACE",
-    "HOMOGRAPHY_TOPIC",
+    "DIAGNOSTICS_TOPIC",
     "GET_HOMOGRAPHY_SERVICE",
+    "HOMOGRAPHY_TOPIC",
+    "NAMESPACE",
     "ROADWAY_BOXES_TOPIC",
     "TRACKS_TOPIC",
     "TRACK_MARKERS_TOPIC",
-    "DIAGNOSTICS_TOPIC",
-    "image_topic",
-    "boxes_topic",
-    "truth_boxes_topic",
-    "camera_of_topic",
     "QosKind",
+    "boxes_topic",
+    "camera_of_topic",
+    "image_topic",
     "qos_profile",
+    "truth_boxes_topic",
 ]
 
 NAMESPACE = "/i24"

@@ -19,7 +19,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from i24_msgs_py.errors import I24Error
 
-__all__ = ["find_msg_dir", "i24_typestore", "register_msgdefs", "deserialize_cdr"]
+__all__ = ["deserialize_cdr", "find_msg_dir", "i24_typestore", "register_msgdefs"]
 
 _PACKAGE = "i24_msgs"
 

@@ -25,8 +25,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from tqdm import tqdm
-
 from i24_calib.boxes import roadway_to_state_corners
 from i24_calib.calibration import Calibration, CameraSide
 from i24_msgs_py.arrays import (
@@ -41,16 +39,18 @@ from i24_msgs_py.bag import BagWriter
 from i24_msgs_py.classes import MEAN_SIZE_FT
 from i24_msgs_py.errors import BagError
 from i24_msgs_py.topics import boxes_topic, image_topic, truth_boxes_topic
+from tqdm import tqdm
+
 from i24_sim.detector_model import simulate_detections
 from i24_sim.drift import DriftModel, reference_calibration
 from i24_sim.geometry import Site, builtin_site, calibration_site
 from i24_sim.gps import gps_positions, instrumented_vehicles
 from i24_sim.render import make_texture, render_frame
 from i24_sim.scenario import Scenario
-from i24_sim.traffic import Trajectories, TrafficStats, simulate_traffic
+from i24_sim.traffic import TrafficStats, Trajectories, simulate_traffic
 from i24_sim.views import project_view
 
-__all__ = ["TRUTH_TOPIC", "GPS_TOPIC", "GenerationResult", "generate"]
+__all__ = ["GPS_TOPIC", "TRUTH_TOPIC", "GenerationResult", "generate"]
 
 TRUTH_TOPIC = "/i24/truth/tracks"
 GPS_TOPIC = "/i24/gps/tracks"
@@ -160,7 +160,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     return result
 
 
-def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,  # noqa: ANN001
+def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
                         textures: dict, traj: Trajectories, rows: np.ndarray,
                         corners_world: np.ndarray, stamp: int, seed: int, ci: int, k: int,
                         counts: dict[str, int]) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 from i24_sim.scenario import GpsConfig
 from i24_sim.traffic import Trajectories
 
-__all__ = ["instrumented_vehicles", "gps_positions"]
+__all__ = ["gps_positions", "instrumented_vehicles"]
 
 
 def instrumented_vehicles(traj: Trajectories, cfg: GpsConfig, seed: int) -> np.ndarray:

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-
 from i24_calib.pinhole import PinholeCamera
+
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.scenario import RenderConfig
 
-__all__ = ["GroundTexture", "make_texture", "render_frame", "CLASS_COLOURS"]
+__all__ = ["CLASS_COLOURS", "GroundTexture", "make_texture", "render_frame"]
 
 FT_PER_TEXEL = 0.5
 _COARSE = 8

@@ -14,18 +14,17 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-
 from i24_msgs_py.errors import I24Error
 
 __all__ = [
-    "ScenarioError",
-    "RoadConfig",
-    "TrafficConfig",
-    "DriftConfig",
-    "RenderConfig",
     "DetectionConfig",
+    "DriftConfig",
     "GpsConfig",
+    "RenderConfig",
+    "RoadConfig",
     "Scenario",
+    "ScenarioError",
+    "TrafficConfig",
     "load_scenario",
 ]
 

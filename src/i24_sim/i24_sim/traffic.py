@@ -18,13 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from i24_msgs_py.classes import MEAN_SIZE_FT, class_from_name
 from tqdm import tqdm
 
-from i24_msgs_py.classes import MEAN_SIZE_FT, class_from_name
 from i24_sim.geometry import Site, lane_centres
 from i24_sim.scenario import Scenario, ScenarioError
 
-__all__ = ["Trajectories", "TrafficStats", "simulate_traffic", "sumo_binary"]
+__all__ = ["TrafficStats", "Trajectories", "simulate_traffic", "sumo_binary"]
 
 FT_PER_M = 1.0 / 0.3048
 MPH_TO_MPS = 0.44704
@@ -159,7 +159,7 @@ def simulate_traffic(scenario: Scenario, site: Site, seed: int,
             libsumo.close()
 
 
-def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,  # noqa: ANN001, PLR0913
+def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
          type_class: dict[str, int], length_ft: float,
          progress: bool) -> tuple[Trajectories, TrafficStats]:
     cfg = scenario.traffic
@@ -228,7 +228,7 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,  # noqa: ANN001
         collisions, teleports, lane_changes, len(vids))
 
 
-def _set_bottleneck(libsumo, lanes: int, n_closed: int, speed: float,  # noqa: ANN001
+def _set_bottleneck(libsumo, lanes: int, n_closed: int, speed: float,
                     closed: bool) -> None:
     """Close the ``n_closed`` rightmost lanes of each bottleneck edge and limit its speed."""
     for d in ("eb", "wb"):

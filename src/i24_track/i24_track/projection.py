@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from i24_calib.calibration import Calibration
 from i24_calib.validity import Invalid
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray

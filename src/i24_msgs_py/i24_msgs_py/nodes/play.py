@@ -1,4 +1,4 @@
-"""``i24-play``: publish a bag's topics with their original timing (stands in for ``ros2 bag play``).
+"""``i24-play``: publish a bag's topics with their original timing (``ros2 bag play``).
 
 Messages go out as the raw CDR bytes stored in the bag, in file order, each at its recorded
 log time scaled by ``--rate``.  ``--clock`` also publishes the bag time on ``/clock``.
@@ -152,7 +152,7 @@ class Player(Node):
                 return
 
 
-def _ros_time(stamp_ns: int):  # noqa: ANN202
+def _ros_time(stamp_ns: int):
     return RCLPY.new("builtin_interfaces/msg/Time", sec=stamp_ns // _NS, nanosec=stamp_ns % _NS)
 
 

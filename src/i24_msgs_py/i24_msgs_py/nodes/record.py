@@ -71,7 +71,7 @@ class Recorder(Node):
                 cls, topic, self._callback_for(topic), qos, raw=True)
             self.get_logger().info(f"recording {topic} [{msgtype}]")
 
-    def _callback_for(self, topic: str):  # noqa: ANN202
+    def _callback_for(self, topic: str):
         write, clock = self.writer.write_raw, time.time_ns
 
         def callback(data: bytes) -> None:

@@ -11,7 +11,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from i24_msgs_py.errors import UnknownTypeError
 from i24_msgs_py.topics import QosKind, qos_profile
 
-__all__ = ["message_class", "adapted_subscription_qos"]
+__all__ = ["adapted_subscription_qos", "message_class"]
 
 
 def message_class(msgtype: str) -> type:
