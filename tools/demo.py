@@ -3,11 +3,12 @@
 1. Generate ``scenarios/default.yaml`` (seed 0) into ``bags/default`` unless it is there.
 2. Replay 10 s of every camera's detection topic with ``i24-play`` into ``i24-record`` across
    processes (a real ROS 2 graph on loopback) and check nothing was lost.
-3. Project every recorded detection to roadway coordinates with the bag's reference
-   calibration and evaluate it against the exact truth at lax IoU 0.1, per camera-side;
-   print the table and write a time-space plot.
-Still to come (open issues): homography service, projection and tracker nodes, trackers,
-HOTA/CLEAR evaluation of tracks, the neural detector.
+3. Project every detection to roadway coordinates with the bag's reference calibration and
+   evaluate it against the exact truth at lax IoU 0.1, per camera-side; time-space plot.
+4. Fuse all cameras with ByteTrack (L2 and IoU association) offline, write the tracks to an
+   MCAP bag and score them against truth: HOTA, DetA, AssA, MOTA, IDF1.
+Still to come (open issues): the streaming node graph (homography service, projection and
+tracker nodes), the other trackers, homography re-estimation, the neural detector.
 """
 
 from __future__ import annotations
@@ -38,13 +39,13 @@ REPLAY_S = 10.0
 
 def step_generate() -> None:
     if (BAG / "metadata.yaml").is_file() and (BAG / "truth.npz").is_file():
-        print(f"[1/3] using the generated default scenario in {BAG}")
+        print(f"[1/4] using the generated default scenario in {BAG}")
         return
     shutil.rmtree(BAG, ignore_errors=True)
     t0 = time.perf_counter()
     subprocess.run([str(BIN / "i24-sim"), str(ROOT / "scenarios" / "default.yaml"), "--seed",
                     "0", "--out", str(BAG)], check=True)
-    print(f"[1/3] generated the default scenario in {time.perf_counter() - t0:.0f} s")
+    print(f"[1/4] generated the default scenario in {time.perf_counter() - t0:.0f} s")
 
 
 def step_replay(cameras: list[str]) -> Path:
@@ -61,7 +62,7 @@ def step_replay(cameras: list[str]) -> Path:
     out, _ = recorder.communicate(timeout=60)
     n_played = int(played.stdout.split("published ")[1].split()[0])
     n_rec = len(list(BagReader(rec).messages()))
-    print(f"[2/3] i24-play -> i24-record: {n_played} detection messages played, {n_rec} "
+    print(f"[2/4] i24-play -> i24-record: {n_played} detection messages played, {n_rec} "
           f"recorded ({'nothing lost' if n_rec == n_played else 'LOST SOME'})")
     return rec
 
@@ -85,7 +86,7 @@ def step_evaluate(cal: Calibration) -> None:
             counts = match_frame(road.select(road.direction == d), gt, mask)
             per_side.setdefault(side.name, MatchCounts()).add(counts)
     total = MatchCounts()
-    print(f"[3/3] simulated detections projected to roadway coordinates with the reference "
+    print(f"[3/4] simulated detections projected to roadway coordinates with the reference "
           f"calibration ({stats.boxes_in} boxes in, {stats.boxes_out} out, dropped: "
           f"{stats.dropped}); matched to truth at IoU 0.1:")
     print(f"  {'camera-side':<12} {'recall':>7} {'precision':>9} {'|dx| ft':>8} {'|dy| ft':>8}")
@@ -98,6 +99,36 @@ def step_evaluate(cal: Calibration) -> None:
           f"{total.mean_x_err:>8.2f} {total.mean_y_err:>8.2f}")
     _plot(np.concatenate(points), truth, OUT / "time_space.png")
     print(f"  time-space diagram: {OUT / 'time_space.png'}")
+
+
+def step_track(cal: Calibration) -> None:
+    import json
+
+    from i24_msgs_py.bag import BagWriter
+    from i24_msgs_py.topics import TRACKS_TOPIC
+    from i24_track.batch import roadway_frames, run_tracker, trajectories_to_frames
+    from i24_track.bytetrack import ByteTrack, ByteTrackConfig
+    from i24_track.evaluate import evaluate_tracks, roadway_sequence
+
+    frames = roadway_frames(BAG, cal)
+    n_boxes = sum(len(f) for f in frames)
+    truth = [t for _, t in BagReader(BAG).arrays([TRUTH_TOPIC])]
+    covered = tuple(json.loads((BAG / "manifest.json").read_text())["covered_x_ft"])
+    print(f"[4/4] ByteTrack over all {len(cal.camera_ids)} cameras ({n_boxes} boxes in "
+          f"{len(frames)} steps), scored against truth on x in {covered} ft:")
+    for metric in ("l2", "iou"):
+        t0 = time.perf_counter()
+        trajectories = run_tracker(ByteTrack(ByteTrackConfig(metric=metric)), frames)
+        rate = n_boxes / (time.perf_counter() - t0)
+        tracks = trajectories_to_frames(trajectories)
+        path = OUT / f"tracks_bytetrack_{metric}"
+        shutil.rmtree(path, ignore_errors=True)
+        with BagWriter(path) as writer:
+            for frame in tracks:
+                writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
+        scores = evaluate_tracks(roadway_sequence(truth, tracks, covered))
+        print(f"  bytetrack_{metric:<4} {scores.row()}  ({rate:,.0f} boxes/s, "
+              f"{len(trajectories)} tracks -> {path.name})")
 
 
 def _plot(points: np.ndarray, truth: dict, path: Path) -> None:
@@ -134,7 +165,8 @@ def main() -> int:
     cal = Calibration.load(BAG / "calibration")
     step_replay(cal.camera_ids)
     step_evaluate(cal)
-    print(f"outputs: {BAG} (scenario bag), {OUT} (recording, plots)")
+    step_track(cal)
+    print(f"outputs: {BAG} (scenario bag), {OUT} (recording, tracks, plots)")
     return 0
 
 

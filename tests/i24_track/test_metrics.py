@@ -109,9 +109,11 @@ def test_agrees_with_trackeval(seed: int) -> None:
                       (h.ass_pr, "AssPr"), (h.loc_a, "LocA")):
         np.testing.assert_allclose(ours, theirs_h[key], atol=1e-6, err_msg=key)
     c = clear_mot(seq)
-    for ours, key in ((c.mota, "MOTA"), (c.motp, "MOTP"), (c.idsw, "IDSW"), (c.fp, "CLR_FP"),
-                      (c.fn, "CLR_FN"), (c.mt, "MT"), (c.pt, "PT"), (c.ml, "ML"),
-                      (c.frag, "Frag")):
+    pairs = [(c.idsw, "IDSW"), (c.fp, "CLR_FP"), (c.fn, "CLR_FN")]
+    if seq.num_gt_dets and seq.num_tracker_dets:  # TrackEval leaves the rest 0 otherwise
+        pairs += [(c.mota, "MOTA"), (c.motp, "MOTP"), (c.mt, "MT"), (c.pt, "PT"),
+                  (c.ml, "ML"), (c.frag, "Frag")]
+    for ours, key in pairs:
         assert ours == pytest.approx(theirs_c[key], abs=1e-6), key
     i = identity(seq)
     assert i.idf1 == pytest.approx(theirs_i["IDF1"], abs=1e-6)

@@ -1,0 +1,69 @@
+"""Offline batch tracking of a scenario bag: detections -> roadway boxes -> tracker -> tracks.
+
+The same cores the streaming nodes will use, without the middleware.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from i24_calib.calibration import Calibration
+from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
+from i24_msgs_py.bag import BagReader
+from i24_msgs_py.topics import boxes_topic
+from i24_track.bytetrack import ByteTrack, Trajectory
+from i24_track.projection import ProjectionStats, project_image_boxes
+
+__all__ = ["merge_boxes", "roadway_frames", "run_tracker", "trajectories_to_frames"]
+
+_BOX_FIELDS = [f.name for f in dataclasses.fields(RoadwayBoxesArray) if f.name != "stamp_ns"]
+
+
+def merge_boxes(parts: Sequence[RoadwayBoxesArray], stamp_ns: int) -> RoadwayBoxesArray:
+    """All cameras' boxes of one time as one container."""
+    if not parts:
+        return RoadwayBoxesArray(stamp_ns=stamp_ns)
+    return RoadwayBoxesArray(stamp_ns=stamp_ns, **{
+        k: np.concatenate([getattr(p, k) for p in parts]) for k in _BOX_FIELDS})
+
+
+def roadway_frames(bag: str | Path, calibration: Calibration,
+                   stats: ProjectionStats | None = None) -> list[RoadwayBoxesArray]:
+    """Every camera's detections of a bag projected and merged per stamp, in stamp order."""
+    per_stamp: dict[int, list[RoadwayBoxesArray]] = defaultdict(list)
+    topics = [boxes_topic(c) for c in calibration.camera_ids]
+    for _, boxes in BagReader(bag).arrays(topics):
+        per_stamp[boxes.stamp_ns].append(project_image_boxes(boxes, calibration, stats))
+    return [merge_boxes(per_stamp[s], s) for s in sorted(per_stamp)]
+
+
+def run_tracker(tracker: ByteTrack, frames: Iterable[RoadwayBoxesArray]
+                ) -> list[Trajectory]:
+    """Step the tracker over the frames and finish it."""
+    for frame in frames:
+        tracker.update(frame)
+    return tracker.finish()
+
+
+def trajectories_to_frames(trajectories: Sequence[Trajectory]) -> list[TracksArray]:
+    """Trajectories as one TracksArray per stamp (the states the tracker recorded)."""
+    rows: dict[int, list[tuple[int, np.ndarray, int, int]]] = defaultdict(list)
+    for traj in trajectories:
+        for stamp, state in zip(traj.stamps, traj.states, strict=True):
+            rows[stamp].append((traj.id, state, traj.direction, traj.cls))
+    out = []
+    for stamp in sorted(rows):
+        ids, states, direction, cls = zip(*rows[stamp], strict=True)
+        x = np.array(states)
+        n = len(ids)
+        out.append(TracksArray(
+            stamp_ns=stamp, ids=np.array(ids, np.uint64), x=x[:, 0], y=x[:, 1],
+            length=x[:, 2], width=x[:, 3], height=x[:, 4], speed=x[:, 5],
+            direction=np.array(direction), classes=np.array(cls), confidences=np.ones(n),
+            status=np.full(n, TrackStatus.CONFIRMED)))
+    return out

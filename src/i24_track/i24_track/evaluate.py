@@ -1,0 +1,71 @@
+"""Tracks vs truth in roadway coordinates (seed, App. 6.1): both sampled at the same stamps,
+truth clipped to an x range, bird's-eye IoU similarity, then HOTA / CLEAR / identity."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from i24_msgs_py.arrays import TracksArray
+from i24_track.iou import intervals, pairwise_iou
+from i24_track.metrics import EvalSequence, clear_mot, hota, identity
+
+__all__ = ["TrackScores", "roadway_sequence", "evaluate_tracks", "LAX_IOU"]
+
+LAX_IOU = 0.1
+
+
+def _iv(t: TracksArray, sel: np.ndarray) -> tuple[np.ndarray, ...]:
+    return intervals(t.x[sel], t.y[sel], t.length[sel], t.width[sel], t.direction[sel])
+
+
+def roadway_sequence(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
+                     x_range: tuple[float, float]) -> EvalSequence:
+    """Pair truth and tracker frames by stamp (tracks missing at a stamp: none there)."""
+    by_stamp = {t.stamp_ns: t for t in tracks}
+    gids, tids, sims = [], [], []
+    lo, hi = x_range
+    for gt in truth:
+        tr = by_stamp.get(gt.stamp_ns, TracksArray(stamp_ns=gt.stamp_ns))
+        g = np.flatnonzero((gt.x >= lo) & (gt.x <= hi))
+        t = np.flatnonzero((tr.x >= lo) & (tr.x <= hi))
+        gids.append(gt.ids[g].astype(np.int64))
+        tids.append(tr.ids[t].astype(np.int64))
+        sims.append(pairwise_iou(_iv(gt, g), _iv(tr, t)))
+    return EvalSequence.from_raw(gids, tids, sims)
+
+
+@dataclass(frozen=True)
+class TrackScores:
+    """The benchmark's headline numbers of one run."""
+
+    hota: float
+    det_a: float
+    ass_a: float
+    mota: float
+    idf1: float
+    recall: float
+    precision: float
+    ids_per_gt: float
+
+    def row(self) -> str:
+        return (f"HOTA {self.hota:.3f}  DetA {self.det_a:.3f}  AssA {self.ass_a:.3f}  "
+                f"MOTA {self.mota:.3f}  IDF1 {self.idf1:.3f}  Recall {self.recall:.3f}  "
+                f"Precision {self.precision:.3f}  IDs/GT {self.ids_per_gt:.2f}")
+
+
+def evaluate_tracks(seq: EvalSequence, threshold: float = LAX_IOU) -> TrackScores:
+    """HOTA (alphas 0.05..0.95) and CLEAR / identity at the lax IoU threshold."""
+    h = hota(seq).summary()
+    c = clear_mot(seq, threshold)
+    i = identity(seq, threshold)
+    matched_ids = {}
+    for g, t, s in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
+        rows, cols = np.nonzero(s >= threshold)
+        for r, k in zip(rows, cols, strict=True):
+            matched_ids.setdefault(int(g[r]), set()).add(int(t[k]))
+    ids_per_gt = np.mean([len(v) for v in matched_ids.values()]) if matched_ids else 0.0
+    return TrackScores(h["hota"], h["det_a"], h["ass_a"], c.mota, i.idf1, c.recall,
+                       c.precision, float(ids_per_gt))
