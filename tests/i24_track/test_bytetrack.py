@@ -6,7 +6,6 @@ import itertools
 
 import numpy as np
 import pytest
-
 from i24_msgs_py.arrays import RoadwayBoxesArray
 from i24_track.bytetrack import ByteTrack, ByteTrackConfig, nms
 

@@ -11,11 +11,11 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
-
 from i24_calib.calibration import Calibration
 from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import boxes_topic
+
 from i24_track.bytetrack import ByteTrack, Trajectory
 from i24_track.projection import ProjectionStats, project_image_boxes
 

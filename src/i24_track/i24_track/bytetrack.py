@@ -15,13 +15,13 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
 from scipy.optimize import linear_sum_assignment
 
-from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
 from i24_track.iou import intervals, pairwise_iou, pairwise_iou_sparse
 from i24_track.kalman import KalmanBank, KalmanParams
 
-__all__ = ["ByteTrackConfig", "ByteTrack", "Trajectory"]
+__all__ = ["ByteTrack", "ByteTrackConfig", "Trajectory"]
 
 _NS = 1e9
 

@@ -7,12 +7,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-
 from i24_msgs_py.arrays import TracksArray
+
 from i24_track.iou import intervals, pairwise_iou
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
 
-__all__ = ["TrackScores", "roadway_sequence", "evaluate_tracks", "LAX_IOU"]
+__all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "roadway_sequence"]
 
 LAX_IOU = 0.1
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["KalmanParams", "KalmanBank"]
+__all__ = ["KalmanBank", "KalmanParams"]
 
 STATE_DIM, MEAS_DIM = 6, 5
 _STEP_S = 0.1

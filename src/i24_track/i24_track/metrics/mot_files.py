@@ -6,11 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
 from i24_msgs_py.errors import I24Error
+
 from i24_track.metrics.sequence import EvalSequence
 
-__all__ = ["read_mot_file", "box_iou", "mot_sequence"]
+__all__ = ["box_iou", "mot_sequence", "read_mot_file"]
 
 
 def read_mot_file(path: str | Path) -> np.ndarray:
