@@ -28,7 +28,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3)
     args = parser.parse_args()
     scenario = load_scenario(ROOT / "scenarios" / "default.yaml", duration_s=args.duration)
-    per_cam_min, sumo, fps = [], [], []
+    per_cam_min, sumo, fps, fixed = [], [], [], []
     for run in range(args.runs):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
@@ -38,13 +38,14 @@ def main() -> None:
         per_cam_min.append(total / cam_minutes)
         sumo.append(result.seconds["traffic"])
         fps.append(result.frames * result.cameras / result.seconds["frames"])
+        fixed.append(result.seconds["geometry"] + result.seconds["textures"])
     print(f"default scenario, {args.duration:.0f} s x 12 cameras, median of {args.runs} runs:")
-    print(f"  generation: {statistics.median(per_cam_min):.2f} s per camera-minute")
-    print(f"  SUMO (warm-up + duration): {statistics.median(sumo):.1f} s")
-    print(f"  frame stage: {statistics.median(fps):.0f} camera frames/s")
-    print(f"  projected 60 s default: ~{statistics.median(per_cam_min) * 12:.0f} s "
-          f"(budget 120 s; the fixed warm-up makes short runs look slower per minute)")
-
+    print(f"  generation: {statistics.median(per_cam_min):.2f} s per camera-minute "
+          "(includes the fixed costs below)")
+    print(f"  fixed: geometry + textures {statistics.median(fixed):.1f} s; SUMO incl. its "
+          f"{scenario.traffic.warmup_s:.0f} s warm-up {statistics.median(sumo):.1f} s")
+    print(f"  frame stage: {statistics.median(fps):.0f} camera frames/s (projection, occlusion, "
+          "detections, render, JPEG, bag)")
 
 if __name__ == "__main__":
     main()

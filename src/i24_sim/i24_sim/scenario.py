@@ -7,7 +7,6 @@ Every section is a frozen dataclass; unknown keys, wrong types and out-of-range 
 from __future__ import annotations
 
 import dataclasses
-import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -223,32 +222,29 @@ def _build(cls: type, data: Any, where: str) -> Any:
 
 
 def _convert(hint: Any, value: Any, name: str) -> Any:
+    """``value`` as the field type ``hint``; a ScenarioError naming the key otherwise."""
     if dataclasses.is_dataclass(hint):
         return _build(hint, value, name)
     origin = typing.get_origin(hint)
-    try:
-        if hint is bool:
-            if not isinstance(value, bool):
-                raise TypeError
-            return value
-        if hint in (int, float, str):
-            if hint is not str and isinstance(value, bool):
-                raise TypeError
-            out = hint(value)
-            if hint is int and out != value:
-                raise TypeError
-            return out
-        if origin is tuple:
-            return tuple(str(v) for v in value)
-        if origin is dict:
-            return {str(k): float(v) for k, v in dict(value).items()}
-        if isinstance(hint, types.UnionType):
-            return value
-    except (TypeError, ValueError):
-        pass
-    else:
-        return value
-    raise ScenarioError(f"{name}: expected {getattr(hint, '__name__', hint)}, got {value!r}")
+    ok = True
+    if hint is bool:
+        ok = isinstance(value, bool)
+    elif hint in (int, float):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and (
+            hint is float or float(value).is_integer())
+        value = hint(value) if ok else value
+    elif hint is str:
+        ok = isinstance(value, str)
+    elif origin is tuple:
+        ok = isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value)
+        value = tuple(value) if ok else value
+    elif origin is dict:
+        ok = isinstance(value, dict) and all(isinstance(v, (int, float)) for v in value.values())
+        value = {str(k): float(v) for k, v in value.items()} if ok else value
+    if not ok:
+        raise ScenarioError(f"{name}: expected {getattr(hint, '__name__', hint)}, got "
+                            f"{value!r}")
+    return value
 
 
 def load_scenario(path: str | Path | None = None, **overrides: Any) -> Scenario:

@@ -10,9 +10,9 @@ back-bottom-centre reference of the roadway boxes: ``x = front - d * length``.
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,7 +71,7 @@ class TrafficStats:
 
 def sumo_binary() -> str:
     """Path of SUMO's ``netconvert`` (checks the install; clear hint when missing)."""
-    here = Path(os.sys.executable).parent / "netconvert"  # type: ignore[attr-defined]
+    here = Path(sys.executable).parent / "netconvert"
     found = str(here) if here.exists() else shutil.which("netconvert")
     if not found:
         raise ScenarioError("SUMO is not installed: run `make setup` (it installs "
