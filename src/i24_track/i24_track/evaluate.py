@@ -9,12 +9,11 @@ from dataclasses import dataclass
 import numpy as np
 from i24_msgs_py.arrays import TracksArray
 
+from i24_track.detection_eval import LAX_IOU
 from i24_track.iou import intervals, pairwise_iou
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
 
 __all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "roadway_sequence"]
-
-LAX_IOU = 0.1
 
 
 def _iv(t: TracksArray, sel: np.ndarray) -> tuple[np.ndarray, ...]:
