@@ -81,9 +81,13 @@ def bench_in_process(n: int, count: int) -> float:
     return len(received) / elapsed
 
 
-def subscriber_process(count: int) -> None:
-    """Child role: receive ``count`` messages, convert each, print the receive rate as JSON."""
+def subscriber_process(count: int, raw: bool) -> None:
+    """Child role: receive ``count`` messages, convert each, print the receive rate as JSON.
+
+    ``raw``: take the serialized bytes and decode them with the numpy fast path
+    (:func:`i24_msgs_py.cdr.decode_image_boxes`) instead of rclpy message objects."""
     import rclpy
+    from i24_msgs_py.cdr import decode_image_boxes
     from rclpy.executors import SingleThreadedExecutor
 
     from i24_msgs.msg import ImageBoxes
@@ -92,11 +96,11 @@ def subscriber_process(count: int) -> None:
     node = rclpy.create_node("bench_sub")
     stamps: list[float] = []
 
-    def on_msg(msg: ImageBoxes) -> None:
-        from_msg(msg)
+    def on_msg(msg: ImageBoxes | bytes) -> None:
+        decode_image_boxes(msg) if raw else from_msg(msg)
         stamps.append(time.perf_counter())
 
-    node.create_subscription(ImageBoxes, TOPIC, on_msg, qos_profile(QosKind.RECORD))
+    node.create_subscription(ImageBoxes, TOPIC, on_msg, qos_profile(QosKind.RECORD), raw=raw)
     executor = SingleThreadedExecutor()  # rclpy.spin_once(node) re-adds the node every call
     executor.add_node(node)
     print("ready", flush=True)
@@ -109,13 +113,14 @@ def subscriber_process(count: int) -> None:
     rclpy.shutdown()
 
 
-def bench_cross_process(n: int, count: int) -> tuple[float, int]:
+def bench_cross_process(n: int, count: int, raw: bool) -> tuple[float, int]:
     import rclpy
 
     from i24_msgs.msg import ImageBoxes
 
     child = subprocess.Popen([sys.executable, __file__, "--role", "sub", "--messages",
-                              str(count)], stdout=subprocess.PIPE, text=True, env=os.environ)
+                              str(count), *(["--raw"] if raw else [])],
+                             stdout=subprocess.PIPE, text=True, env=os.environ)
     assert child.stdout is not None
     child.stdout.readline()
     rclpy.init()
@@ -138,29 +143,33 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--messages", type=int, default=5000)
     parser.add_argument("--role", choices=["main", "sub"], default="main")
+    parser.add_argument("--raw", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     configure_ros_environment()
     os.environ.setdefault("ROS_DOMAIN_ID", "77")
     if args.role == "sub":
-        subscriber_process(args.messages)
+        subscriber_process(args.messages, args.raw)
         return
     print(f"ImageBoxes throughput, median of {args.runs} runs x {args.messages} messages")
-    print(f"{'boxes':>5} | {'stage':<28} | {'msg/s':>9} | {'boxes/s':>11}")
+    print(f"{'boxes':>5} | {'stage':<32} | {'msg/s':>9} | {'boxes/s':>11}")
     for n in (20, 200):
         rows: dict[str, list[float]] = {"to_msg + serialize": [], "deserialize + from_msg": [],
-                                        "pub/sub in-process": [], "pub/sub cross-process": []}
+                                        "pub/sub in-process": [], "pub/sub cross-process": [],
+                                        "cross-process, raw CDR fast path": []}
         lost = 0
         for _ in range(args.runs):
             enc, dec = bench_conversion(n, args.messages)
             rows["to_msg + serialize"].append(enc)
             rows["deserialize + from_msg"].append(dec)
             rows["pub/sub in-process"].append(bench_in_process(n, args.messages))
-            rate, received = bench_cross_process(n, args.messages)
-            rows["pub/sub cross-process"].append(rate)
-            lost += args.messages - received
+            for raw, stage in ((False, "pub/sub cross-process"),
+                               (True, "cross-process, raw CDR fast path")):
+                rate, received = bench_cross_process(n, args.messages, raw)
+                rows[stage].append(rate)
+                lost += args.messages - received
         for stage, rates in rows.items():
             med = statistics.median(rates)
-            print(f"{n:>5} | {stage:<28} | {med:>9,.0f} | {med * n:>11,.0f}")
+            print(f"{n:>5} | {stage:<32} | {med:>9,.0f} | {med * n:>11,.0f}")
         print(f"{n:>5} | cross-process messages lost over all runs: {lost}")
     print("target: >= 4,000 msg/s cross-process at 200 boxes")
 

@@ -10,7 +10,7 @@ from i24_msgs_py.convert import MSG_TYPES, TypestoreBackend, from_msg, to_msg
 from i24_msgs_py.errors import FieldError
 from i24_msgs_py.typestore import deserialize_cdr, i24_typestore
 
-from .strategies import any_message
+from .strategies import any_message, image_boxes
 
 rclpy_serialization = pytest.importorskip("rclpy.serialization")
 
@@ -69,3 +69,24 @@ def test_inconsistent_lengths_name_the_field() -> None:
 def test_stamp_outside_ros_time_is_refused() -> None:
     with pytest.raises(FieldError, match="header.stamp"):
         to_msg(TracksArray(stamp_ns=2**31 * 10**9))
+
+
+@settings(max_examples=150, deadline=None)
+@given(image_boxes())
+def test_raw_cdr_fast_path_equals_the_message_path(data: ImageBoxesArray) -> None:
+    from i24_msgs_py.cdr import decode_image_boxes
+
+    raw = rclpy_serialization.serialize_message(to_msg(data))
+    assert decode_image_boxes(raw) == data
+
+
+def test_raw_cdr_fast_path_rejects_bad_bytes() -> None:
+    from i24_msgs_py.cdr import decode_image_boxes
+
+    raw = rclpy_serialization.serialize_message(to_msg(ImageBoxesArray(
+        stamp_ns=5, camera_id="C", corners=np.zeros((3, 8, 2)), classes=[0, 1, 2],
+        confidences=[1, 1, 1])))
+    with pytest.raises(FieldError, match="ImageBoxes"):
+        decode_image_boxes(raw[:60])
+    with pytest.raises(FieldError, match="encapsulation"):
+        decode_image_boxes(b"\x07\x07\x00\x00")
