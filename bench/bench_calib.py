@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 from i24_calib.calibration import Calibration
 from i24_calib.refit import refit_side
 

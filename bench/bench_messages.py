@@ -21,6 +21,7 @@ import sys
 import time
 
 import numpy as np
+
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.convert import from_msg, to_msg
 from i24_msgs_py.env import configure_ros_environment
@@ -87,10 +88,10 @@ def subscriber_process(count: int, raw: bool) -> None:
     ``raw``: take the serialized bytes and decode them with the numpy fast path
     (:func:`i24_msgs_py.cdr.decode_image_boxes`) instead of rclpy message objects."""
     import rclpy
-    from i24_msgs_py.cdr import decode_image_boxes
     from rclpy.executors import SingleThreadedExecutor
 
     from i24_msgs.msg import ImageBoxes
+    from i24_msgs_py.cdr import decode_image_boxes
 
     rclpy.init()
     node = rclpy.create_node("bench_sub")

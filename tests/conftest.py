@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 import pytest
+
 from i24_calib.calibration import Calibration
 from i24_calib.roadway import RoadwaySystem
 from i24_msgs_py.env import configure_ros_environment

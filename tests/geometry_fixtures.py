@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from i24_calib.calibration import Calibration, CameraSide
 from i24_calib.curve import MedianCurve
 from i24_calib.pinhole import PinholeCamera

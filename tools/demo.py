@@ -5,10 +5,11 @@
    processes (a real ROS 2 graph on loopback) and check nothing was lost.
 3. Project every detection to roadway coordinates with the bag's reference calibration and
    evaluate it against the exact truth at lax IoU 0.1, per camera-side; time-space plot.
-4. Fuse all cameras with ByteTrack (L2 and IoU association) offline, write the tracks to an
-   MCAP bag and score them against truth: HOTA, DetA, AssA, MOTA, IDF1.
+4. Fuse all cameras with each of the six trackers (SORT, IOUT, KIOU, ByteTrack-L2,
+   ByteTrack-IoU, Oracle) offline, write the tracks to MCAP bags and score them against
+   truth: HOTA, DetA, AssA, MOTA, IDF1, IDs per truth vehicle.
 Still to come (open issues): the streaming node graph (homography service, projection and
-tracker nodes), the other trackers, homography re-estimation, the neural detector.
+tracker nodes), homography re-estimation, the neural detector.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 from i24_calib.calibration import Calibration
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.env import configure_ros_environment
@@ -106,29 +108,31 @@ def step_track(cal: Calibration) -> None:
 
     from i24_msgs_py.bag import BagWriter
     from i24_msgs_py.topics import TRACKS_TOPIC
-    from i24_track.batch import roadway_frames, run_tracker, trajectories_to_frames
-    from i24_track.bytetrack import ByteTrack, ByteTrackConfig
+    from i24_track.batch import roadway_frames, run_tracker
     from i24_track.evaluate import evaluate_tracks, roadway_sequence
+    from i24_track.trackers import TRACKER_NAMES, make_tracker
+    from i24_track.trajectories import to_frames
 
     frames = roadway_frames(BAG, cal)
     n_boxes = sum(len(f) for f in frames)
     truth = [t for _, t in BagReader(BAG).arrays([TRUTH_TOPIC])]
+    stamps = [t.stamp_ns for t in truth]
     covered = tuple(json.loads((BAG / "manifest.json").read_text())["covered_x_ft"])
-    print(f"[4/4] ByteTrack over all {len(cal.camera_ids)} cameras ({n_boxes} boxes in "
+    print(f"[4/4] the six trackers over all {len(cal.camera_ids)} cameras ({n_boxes} boxes in "
           f"{len(frames)} steps), scored against truth on x in {covered} ft:")
-    for metric in ("l2", "iou"):
+    for name in TRACKER_NAMES:
         t0 = time.perf_counter()
-        trajectories = run_tracker(ByteTrack(ByteTrackConfig(metric=metric)), frames)
+        tracker = make_tracker(name, truth=truth)
+        trajectories = run_tracker(tracker, frames)
         rate = n_boxes / (time.perf_counter() - t0)
-        tracks = trajectories_to_frames(trajectories)
-        path = OUT / f"tracks_bytetrack_{metric}"
+        tracks = to_frames(trajectories, stamps)
+        path = OUT / f"tracks_{name}"
         shutil.rmtree(path, ignore_errors=True)
         with BagWriter(path) as writer:
             for frame in tracks:
                 writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
         scores = evaluate_tracks(roadway_sequence(truth, tracks, covered))
-        print(f"  bytetrack_{metric:<4} {scores.row()}  ({rate:,.0f} boxes/s, "
-              f"{len(trajectories)} tracks -> {path.name})")
+        print(f"  {name:<14} {scores.row()}  ({rate:,.0f} boxes/s, {len(trajectories)} tracks)")
 
 
 def _plot(points: np.ndarray, truth: dict, path: Path) -> None:

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from i24_calib.boxes import image_to_state_boxes
 from i24_calib.calibration import Calibration, CameraSide
 from i24_calib.validity import Invalid

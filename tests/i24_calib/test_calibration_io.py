@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from i24_calib.calibration import Calibration, load_class_sizes
 from i24_msgs_py.classes import MEAN_SIZE_FT, VehicleClass
 from i24_msgs_py.errors import I24Error

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from i24_calib.calibration import Calibration
 
 BIN = Path(sys.executable).parent / "i24-calib"

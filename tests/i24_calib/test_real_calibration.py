@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from i24_calib.calibration import Calibration
 from i24_calib.curve import MedianCurve
 from i24_calib.homography import apply_homography, in_front, project_to_image

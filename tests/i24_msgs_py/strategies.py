@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+
 from i24_msgs_py.arrays import (
     HomographyRecord,
     ImageBoxesArray,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from i24_msgs_py.arrays import (
     CORNER_NAMES,
     Direction,

@@ -7,12 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+
 from i24_msgs_py.arrays import HomographyRecord, ImageBoxesArray, TracksArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.convert import from_msg
 from i24_msgs_py.errors import BagError, UnknownTypeError
-from mcap_ros2.reader import read_ros2_messages
-from rosbags.highlevel import AnyReader
 
 N_FRAMES = 300
 

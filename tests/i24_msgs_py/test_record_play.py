@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.bag import BagReader, BagWriter
 

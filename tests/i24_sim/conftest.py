@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from i24_sim.generate import GenerationResult, generate
 from i24_sim.scenario import Scenario, load_scenario
 

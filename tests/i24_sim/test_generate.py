@@ -8,6 +8,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+
 from i24_calib.calibration import Calibration
 from i24_calib.homography import apply_homography, project_to_image
 from i24_msgs_py.bag import BagReader

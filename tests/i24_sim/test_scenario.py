@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from i24_sim.scenario import ScenarioError, load_scenario
 
 REPO = Path(__file__).resolve().parents[2]

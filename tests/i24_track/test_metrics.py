@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
 from i24_track.metrics.mot_files import mot_sequence
 

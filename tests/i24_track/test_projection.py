@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from i24_calib.calibration import Calibration
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_track.projection import ProjectionStats, project_image_boxes

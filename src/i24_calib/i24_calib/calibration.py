@@ -23,8 +23,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from i24_msgs_py.classes import VehicleClass, class_from_name
-from i24_msgs_py.errors import I24Error
 
 from i24_calib.boxes import (
     RoadwayBoxSet,
@@ -37,6 +35,8 @@ from i24_calib.curve import MedianCurve
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 from i24_calib.yellow import YellowLineOffsets
+from i24_msgs_py.classes import VehicleClass, class_from_name
+from i24_msgs_py.errors import I24Error
 
 __all__ = ["Calibration", "CameraSide", "load_class_sizes", "side_name"]
 

@@ -20,15 +20,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from i24_msgs_py.arrays import CORNER_NAMES
-from i24_msgs_py.cli import run_cli
-from i24_msgs_py.errors import I24Error
 
 from i24_calib.calibration import Calibration
 from i24_calib.geodesy import lonlat_to_state, state_to_lonlat
 from i24_calib.homography import apply_homography, in_front, project_to_image
 from i24_calib.refit import refit_calibration
 from i24_calib.validity import Invalid, describe
+from i24_msgs_py.arrays import CORNER_NAMES
+from i24_msgs_py.cli import run_cli
+from i24_msgs_py.errors import I24Error
 
 __all__ = ["main"]
 

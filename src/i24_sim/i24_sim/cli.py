@@ -8,7 +8,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from i24_msgs_py.cli import run_cli
-
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 

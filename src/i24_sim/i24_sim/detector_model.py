@@ -9,8 +9,8 @@ and reports confidences that fall with occlusion and range.  Deterministic per
 from __future__ import annotations
 
 import numpy as np
-from i24_msgs_py.classes import NUM_CLASSES
 
+from i24_msgs_py.classes import NUM_CLASSES
 from i24_sim.scenario import DetectionConfig
 from i24_sim.views import CameraView
 

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
 from i24_calib.homography import fit_homography
 from i24_calib.pinhole import PinholeCamera
 from i24_calib.refit import rebuild_p
-
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.scenario import DriftConfig
 

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from tqdm import tqdm
+
 from i24_calib.boxes import roadway_to_state_corners
 from i24_calib.calibration import Calibration, CameraSide
 from i24_msgs_py.arrays import (
@@ -39,8 +41,6 @@ from i24_msgs_py.bag import BagWriter
 from i24_msgs_py.classes import MEAN_SIZE_FT
 from i24_msgs_py.errors import BagError
 from i24_msgs_py.topics import boxes_topic, image_topic, truth_boxes_topic
-from tqdm import tqdm
-
 from i24_sim.detector_model import simulate_detections
 from i24_sim.drift import DriftModel, reference_calibration
 from i24_sim.geometry import Site, builtin_site, calibration_site

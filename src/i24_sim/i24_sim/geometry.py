@@ -15,12 +15,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from i24_calib.calibration import Calibration
 from i24_calib.curve import MedianCurve
 from i24_calib.pinhole import PinholeCamera
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.yellow import YellowLineOffsets
-
 from i24_sim.scenario import RoadConfig, ScenarioError
 
 __all__ = ["SimCamera", "Site", "builtin_site", "calibration_site", "lane_centres"]

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from i24_calib.pinhole import PinholeCamera
 
+from i24_calib.pinhole import PinholeCamera
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.scenario import RenderConfig
 

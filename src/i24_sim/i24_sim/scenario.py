@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
 from i24_msgs_py.errors import I24Error
 
 __all__ = [

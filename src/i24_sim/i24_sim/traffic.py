@@ -18,9 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from i24_msgs_py.classes import MEAN_SIZE_FT, class_from_name
 from tqdm import tqdm
 
+from i24_msgs_py.classes import MEAN_SIZE_FT, class_from_name
 from i24_sim.geometry import Site, lane_centres
 from i24_sim.scenario import Scenario, ScenarioError
 

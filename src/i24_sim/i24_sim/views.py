@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
 from i24_calib.pinhole import PinholeCamera
 
 __all__ = ["CameraView", "project_view"]

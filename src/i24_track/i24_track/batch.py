@@ -11,15 +11,16 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
+
 from i24_calib.calibration import Calibration
-from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
+from i24_msgs_py.arrays import RoadwayBoxesArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import boxes_topic
-
-from i24_track.bytetrack import ByteTrack, Trajectory
 from i24_track.projection import ProjectionStats, project_image_boxes
+from i24_track.trackers import KalmanTracker, OracleTracker
+from i24_track.trajectories import Trajectory
 
-__all__ = ["merge_boxes", "roadway_frames", "run_tracker", "trajectories_to_frames"]
+__all__ = ["merge_boxes", "roadway_frames", "run_tracker"]
 
 _BOX_FIELDS = [f.name for f in dataclasses.fields(RoadwayBoxesArray) if f.name != "stamp_ns"]
 
@@ -42,28 +43,9 @@ def roadway_frames(bag: str | Path, calibration: Calibration,
     return [merge_boxes(per_stamp[s], s) for s in sorted(per_stamp)]
 
 
-def run_tracker(tracker: ByteTrack, frames: Iterable[RoadwayBoxesArray]
+def run_tracker(tracker: KalmanTracker | OracleTracker, frames: Iterable[RoadwayBoxesArray]
                 ) -> list[Trajectory]:
     """Step the tracker over the frames and finish it."""
     for frame in frames:
         tracker.update(frame)
     return tracker.finish()
-
-
-def trajectories_to_frames(trajectories: Sequence[Trajectory]) -> list[TracksArray]:
-    """Trajectories as one TracksArray per stamp (the states the tracker recorded)."""
-    rows: dict[int, list[tuple[int, np.ndarray, int, int]]] = defaultdict(list)
-    for traj in trajectories:
-        for stamp, state in zip(traj.stamps, traj.states, strict=True):
-            rows[stamp].append((traj.id, state, traj.direction, traj.cls))
-    out = []
-    for stamp in sorted(rows):
-        ids, states, direction, cls = zip(*rows[stamp], strict=True)
-        x = np.array(states)
-        n = len(ids)
-        out.append(TracksArray(
-            stamp_ns=stamp, ids=np.array(ids, np.uint64), x=x[:, 0], y=x[:, 1],
-            length=x[:, 2], width=x[:, 3], height=x[:, 4], speed=x[:, 5],
-            direction=np.array(direction), classes=np.array(cls), confidences=np.ones(n),
-            status=np.full(n, TrackStatus.CONFIRMED)))
-    return out

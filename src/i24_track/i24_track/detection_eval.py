@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
 from scipy.optimize import linear_sum_assignment
 
+from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
 from i24_track.iou import intervals, pairwise_iou
 
 __all__ = ["LAX_IOU", "MatchCounts", "match_frame"]

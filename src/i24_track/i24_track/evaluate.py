@@ -7,8 +7,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from i24_msgs_py.arrays import TracksArray
 
+from i24_msgs_py.arrays import TracksArray
 from i24_track.detection_eval import LAX_IOU
 from i24_track.iou import intervals, pairwise_iou
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
-__all__ = ["intervals", "pairwise_iou", "pairwise_iou_sparse"]
+__all__ = ["candidate_pairs", "intervals", "pairwise_iou", "pairwise_iou_sparse"]
 
 
 def intervals(x: np.ndarray, y: np.ndarray, length: np.ndarray, width: np.ndarray,
@@ -23,7 +23,7 @@ def intervals(x: np.ndarray, y: np.ndarray, length: np.ndarray, width: np.ndarra
     return np.minimum(x, end), np.maximum(x, end), y - half, y + half
 
 
-def _candidate_pairs(a_lo: np.ndarray, a_hi: np.ndarray, b_lo: np.ndarray,
+def candidate_pairs(a_lo: np.ndarray, a_hi: np.ndarray, b_lo: np.ndarray,
                      b_hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs (i, j) whose x intervals overlap, by a sort-based sweep (no N x M grid)."""
     if len(a_lo) == 0 or len(b_lo) == 0:
@@ -53,7 +53,7 @@ def pairwise_iou_sparse(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]
     """
     a_lo, a_hi, a_ylo, a_yhi = a
     b_lo, b_hi, b_ylo, b_yhi = b
-    i, j = _candidate_pairs(a_lo, a_hi, b_lo, b_hi)
+    i, j = candidate_pairs(a_lo, a_hi, b_lo, b_hi)
     ix = np.minimum(a_hi[i], b_hi[j]) - np.maximum(a_lo[i], b_lo[j])
     iy = np.minimum(a_yhi[i], b_yhi[j]) - np.maximum(a_ylo[i], b_ylo[j])
     inter = np.clip(ix, 0, None) * np.clip(iy, 0, None)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from i24_calib.calibration import Calibration
 from i24_calib.validity import Invalid
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray

@@ -6,8 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from i24_msgs_py.errors import I24Error
 
+from i24_msgs_py.errors import I24Error
 from i24_track.metrics.sequence import EvalSequence
 
 __all__ = ["box_iou", "mot_sequence", "read_mot_file"]

@@ -1,0 +1,14 @@
+# ByteTrack with IoU association; Table 3: sigma_high 0.01, NMS 0.1, phi_min 0.1, tau_high 0.4.
+name: bytetrack_iou
+association: byte
+metric: iou
+solver: hungarian
+motion: kalman
+min_confidence: 0.01
+high: 0.4
+birth_margin: 0.1
+min_iou: 0.1
+nms_iou: 0.1
+max_age_s: 2.0
+min_hits: 2
+min_length: 10

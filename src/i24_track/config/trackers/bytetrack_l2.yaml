@@ -1,0 +1,15 @@
+# ByteTrack with Euclidean association; Table 3: sigma_high 0.01, NMS 0.1, d_max 10 ft,
+# tau_high 0.4.
+name: bytetrack_l2
+association: byte
+metric: l2
+solver: hungarian
+motion: kalman
+min_confidence: 0.01
+high: 0.4
+birth_margin: 0.1
+max_distance_ft: 10.0
+nms_iou: 0.1
+max_age_s: 2.0
+min_hits: 2
+min_length: 10

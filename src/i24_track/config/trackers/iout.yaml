@@ -1,0 +1,13 @@
+# IOU tracker (Bochinski et al. 2017): greedy best IoU, no motion model; Table 3:
+# sigma_high 0.5, NMS 0.1, phi_min 0.1 (the seed ran it at 15 Hz; here the scenario's rate).
+name: iout
+association: single
+metric: iou
+solver: greedy
+motion: none
+min_confidence: 0.5
+min_iou: 0.1
+nms_iou: 0.1
+max_age_s: 2.0
+min_hits: 2
+min_length: 10

@@ -1,0 +1,13 @@
+# SORT (Bewley et al. 2016) in roadway coordinates; seed Table 3: sigma_high 0.5, NMS 0.1.
+# Kalman motion, one Hungarian stage on bird's-eye IoU >= 0.1.
+name: sort
+association: single
+metric: iou
+solver: hungarian
+motion: kalman
+min_confidence: 0.5
+min_iou: 0.1
+nms_iou: 0.1
+max_age_s: 2.0
+min_hits: 2
+min_length: 10

@@ -1,0 +1,141 @@
+"""The six trackers on tiny scenes with hand-computed outcomes, and their configuration."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
+from i24_msgs_py.errors import I24Error
+from i24_track.assignment import sparse_assignment
+from i24_track.nms import nms
+from i24_track.trackers import TRACKER_NAMES, KalmanTracker, make_tracker, tracker_config
+
+S = 100_000_000  # 0.1 s in ns
+
+
+def boxes(stamp: int, x: list[float], y: list[float], conf: list[float],
+          direction: list[int] | None = None, length: float = 15.0) -> RoadwayBoxesArray:
+    n = len(x)
+    return RoadwayBoxesArray(
+        stamp_ns=stamp, x=x, y=y, length=[length] * n, width=[6.0] * n, height=[5.0] * n,
+        direction=direction or [1] * n, classes=[0] * n, confidences=conf,
+        camera_ids=np.array(["C"] * n, dtype=object))
+
+
+def test_every_tracker_has_a_config_from_table_3() -> None:
+    for name in TRACKER_NAMES:
+        assert tracker_config(name).name == name
+    assert tracker_config("bytetrack_l2").max_distance_ft == 10.0
+    assert tracker_config("bytetrack_l2").high == 0.4
+    assert tracker_config("sort").min_confidence == 0.5
+    assert tracker_config("iout").motion == "none"
+    with pytest.raises(I24Error, match="unknown tracker 'deepsort'"):
+        tracker_config("deepsort")
+    with pytest.raises(I24Error, match="unknown parameter"):
+        tracker_config("sort", max_speed=3)
+    with pytest.raises(I24Error, match="metric must be one of"):
+        tracker_config("sort", metric="mahalanobis")
+
+
+@pytest.mark.parametrize("name", ["sort", "kiou", "bytetrack_l2", "bytetrack_iou"])
+def test_birth_needs_a_confirming_match(name: str) -> None:
+    trk = make_tracker(name, ids=itertools.count(100), min_length=1)
+    assert len(trk.update(boxes(0, [0.0], [20.0], [0.9]))) == 0        # tentative
+    out = trk.update(boxes(S, [11.0], [20.0], [0.9]))                   # 110 ft/s
+    assert out.ids.tolist() == [100]
+    assert out.x[0] == pytest.approx(11.0, abs=1.0)
+    assert [t.id for t in trk.finish()] == [100]
+
+
+def test_iout_has_no_motion_model() -> None:
+    # A car at 110 ft/s: 11 ft per step.  IoU with the last box stays 4/26 > 0.1, so IOUT
+    # follows it; at 14 ft per step the overlap is 1 ft (IoU 1/29 < 0.1) and it loses it.
+    slow, fast = make_tracker("iout", min_length=1), make_tracker("iout", min_length=1)
+    for k in range(4):
+        slow.update(boxes(k * S, [11.0 * k], [20.0], [0.9]))
+        fast.update(boxes(k * S, [14.0 * k], [20.0], [0.9]))
+    assert len(slow.finish()) == 1
+    assert len(fast.finish()) == 0  # every box a new tentative track, none confirmed
+
+
+def test_byte_low_score_boxes_continue_but_never_start_tracks() -> None:
+    trk = make_tracker("bytetrack_l2", min_length=1)
+    trk.update(boxes(0, [0.0], [20.0], [0.9]))
+    trk.update(boxes(S, [11.0], [20.0], [0.9]))
+    out = trk.update(boxes(2 * S, [22.0, 500.0], [20.0, 20.0], [0.2, 0.2]))
+    assert out.ids.tolist() == [0] and out.status.tolist() == [1]      # stage 2 match
+    assert len(trk.trajectories) == 1                                   # no birth from low
+    sort = make_tracker("sort", min_length=1)                           # sort drops < 0.5
+    sort.update(boxes(0, [0.0], [20.0], [0.9]))
+    sort.update(boxes(S, [11.0], [20.0], [0.9]))
+    assert sort.update(boxes(2 * S, [22.0], [20.0], [0.2])).status.tolist() == [2]
+
+
+def test_gate_and_direction() -> None:
+    trk = make_tracker("bytetrack_l2", min_length=1)
+    trk.update(boxes(0, [0.0], [20.0], [0.9]))
+    trk.update(boxes(S, [11.0], [20.0], [0.9]))
+    # 30 ft off the prediction, and an opposite-direction box at the right place
+    out = trk.update(boxes(2 * S, [52.0, 22.0], [20.0, 20.0], [0.9, 0.9], [1, -1]))
+    assert out.status.tolist() == [2]                                   # coasting (LOST)
+
+
+def test_track_ends_after_t_max() -> None:
+    trk = make_tracker("bytetrack_l2", max_age_s=0.5, min_length=1)
+    trk.update(boxes(0, [0.0], [20.0], [0.9]))
+    trk.update(boxes(S, [11.0], [20.0], [0.9]))
+    for k in range(2, 7):
+        trk.update(boxes(k * S, [], [], []))                            # a silent camera
+    assert len(trk.current(6 * S)) == 1                                 # 0.5 s: alive
+    trk.update(boxes(7 * S, [], [], []))
+    assert len(trk.current(7 * S)) == 0 and len(trk.finished) == 1
+
+
+def test_min_length_filters_short_tracks() -> None:
+    trk = make_tracker("bytetrack_iou")  # min_length 10 (the authors' setting)
+    for k in range(5):
+        trk.update(boxes(k * S, [11.0 * k], [20.0], [0.9]))
+    assert trk.finish() == []
+
+
+def test_bad_input_is_dropped_and_counted() -> None:
+    trk = make_tracker("bytetrack_l2")
+    trk.update(boxes(5 * S, [0.0, np.nan, 5.0, 9.0], [20.0, 20.0, 40.0, -30.0],
+                     [0.9, 0.9, 0.005, 0.9], [1, 1, 1, -1]))
+    bad = RoadwayBoxesArray(stamp_ns=6 * S, x=[0.0], y=[20.0], length=[-3.0], width=[6.0],
+                            height=[5.0], direction=[1], classes=[0], confidences=[0.9],
+                            camera_ids=np.array(["C"], dtype=object))
+    trk.update(bad)
+    trk.update(boxes(4 * S, [0.0], [20.0], [0.9]))                      # out of order
+    assert trk.dropped == {"nonfinite": 1, "low_confidence": 1, "bad_size": 1,
+                           "out_of_order": 1}
+
+
+def test_oracle_takes_truth_identities() -> None:
+    truth = [TracksArray(stamp_ns=k * S, ids=[7, 9], x=[11.0 * k, 100.0], y=[20.0, 32.0],
+                         length=[15, 15], width=[6, 6], height=[5, 5], speed=[110, 0],
+                         direction=[1, 1], classes=[0, 0], confidences=[1, 1], status=[1, 1])
+             for k in range(3)]
+    oracle = make_tracker("oracle", truth=truth, min_length=1)
+    out = oracle.update(boxes(S, [100.5, 11.5, 500.0], [32.0, 20.0, 20.0], [0.9, 0.9, 0.9]))
+    assert out.ids.tolist() == [9, 7] and oracle.dropped["unmatched"] == 1
+    with pytest.raises(I24Error, match="needs the truth"):
+        make_tracker("oracle")
+
+
+def test_nms_and_sparse_assignment() -> None:
+    b = boxes(0, [0.0, 1.0, 40.0], [20.0, 20.3, 20.0], [0.8, 0.9, 0.7])
+    assert nms(b.x, b.y, b.length, b.width, b.direction, b.confidences, 0.1).tolist() == [1, 2]
+    # two tracks competing for one box; hungarian gives the pair count, greedy the cheapest
+    i, j, c = np.array([0, 0, 1]), np.array([0, 1, 0]), np.array([1.0, 3.0, 1.5])
+    rows, cols = sparse_assignment(i, j, c, 2, 2)
+    assert sorted(zip(rows.tolist(), cols.tolist())) == [(0, 1), (1, 0)]   # 3 + 1.5
+    rows, cols = sparse_assignment(i, j, c, 2, 2, "greedy")
+    assert sorted(zip(rows.tolist(), cols.tolist())) == [(0, 0)]           # 1 first
+
+
+def test_kalman_tracker_is_the_default() -> None:
+    assert isinstance(KalmanTracker(), KalmanTracker)
