@@ -22,6 +22,9 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
+            "i24-track = i24_track.cli:main_track",
+            "i24-eval = i24_track.cli:main_eval",
+            "i24-bench-trackers = i24_track.cli:main_bench",
         ],
     },
 )

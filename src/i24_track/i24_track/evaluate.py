@@ -68,3 +68,48 @@ def evaluate_tracks(seq: EvalSequence, threshold: float = LAX_IOU) -> TrackScore
     ids_per_gt = np.mean([len(v) for v in matched_ids.values()]) if matched_ids else 0.0
     return TrackScores(h["hota"], h["det_a"], h["ass_a"], c.mota, i.idf1, c.recall,
                        c.precision, float(ids_per_gt))
+
+
+@dataclass(frozen=True)
+class TrajectoryErrors:
+    """Mean absolute errors of matched (track, truth) pairs: x, y (ft), speed (ft/s)."""
+
+    pairs: int
+    x: float
+    y: float
+    speed: float
+
+
+def trajectory_errors(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
+                      x_range: tuple[float, float], threshold: float = LAX_IOU
+                      ) -> tuple[TrajectoryErrors, dict[int, np.ndarray]]:
+    """Errors of the pairs matched per stamp at IoU >= ``threshold``.
+
+    Returns the means and, per truth id, the (K, 4) rows ``[t_s, dx, dy, dv]`` (for plots).
+    """
+    from i24_track.assignment import sparse_assignment
+    from i24_track.iou import pairwise_iou_sparse
+
+    by_stamp = {t.stamp_ns: t for t in tracks}
+    lo, hi = x_range
+    per_id: dict[int, list[np.ndarray]] = {}
+    rows_all = []
+    t0 = truth[0].stamp_ns if truth else 0
+    for gt in truth:
+        tr = by_stamp.get(gt.stamp_ns)
+        if tr is None or len(tr) == 0:
+            continue
+        g = np.flatnonzero((gt.x >= lo) & (gt.x <= hi))
+        i, j, iou = pairwise_iou_sparse(_iv(gt, g), _iv(tr, np.arange(len(tr))))
+        ok = iou >= threshold
+        r, c = sparse_assignment(i[ok], j[ok], 1 - iou[ok], len(g), len(tr))
+        gi = g[r]
+        rows = np.column_stack([np.full(len(r), (gt.stamp_ns - t0) / 1e9), tr.x[c] - gt.x[gi],
+                                tr.y[c] - gt.y[gi], tr.speed[c] - gt.speed[gi]])
+        rows_all.append(rows)
+        for k, vid in enumerate(gt.ids[gi].tolist()):
+            per_id.setdefault(int(vid), []).append(rows[k])
+    data = np.concatenate(rows_all) if rows_all else np.zeros((0, 4))
+    means = np.abs(data[:, 1:]).mean(axis=0) if len(data) else np.full(3, np.nan)
+    return (TrajectoryErrors(len(data), *map(float, means)),
+            {k: np.array(v) for k, v in per_id.items()})

@@ -1,0 +1,168 @@
+"""Command lines of i24_track.
+
+    i24-track BAG --tracker NAME --out TRACKS [--calibration DIR]
+    i24-eval TRACKS --truth BAG [--x-range LO HI] [--json FILE] [--plots DIR]
+    i24-bench-trackers BAG --out DIR [--trackers NAME ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from i24_calib.calibration import Calibration
+from i24_msgs_py.arrays import TracksArray
+from i24_msgs_py.bag import BagReader, BagWriter
+from i24_msgs_py.cli import run_cli
+from i24_msgs_py.errors import I24Error
+from i24_msgs_py.topics import TRACKS_TOPIC
+from i24_track.batch import roadway_frames, run_tracker
+from i24_track.evaluate import evaluate_tracks, roadway_sequence, trajectory_errors
+from i24_track.plots import error_plot, time_space_plot
+from i24_track.projection import ProjectionStats
+from i24_track.trackers import TRACKER_NAMES, make_tracker
+from i24_track.trajectories import to_frames
+
+__all__ = ["main_track", "main_eval", "main_bench"]
+
+TRUTH_TOPIC = "/i24/truth/tracks"
+
+
+def _truth(bag: Path) -> list[TracksArray]:
+    truth = [t for _, t in BagReader(bag).arrays([TRUTH_TOPIC])]
+    if not truth:
+        raise I24Error(f"{bag}: no truth on {TRUTH_TOPIC}")
+    return truth
+
+
+def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]:
+    if override:
+        return float(override[0]), float(override[1])
+    manifest = bag / "manifest.json"
+    if manifest.is_file():
+        lo, hi = json.loads(manifest.read_text())["covered_x_ft"]
+        return float(lo), float(hi)
+    return 0.0, 23_000.0  # the seed's evaluation range
+
+
+def _track(bag: Path, name: str, calibration: Path | None
+           ) -> tuple[list[TracksArray], float, int, ProjectionStats]:
+    cal = Calibration.load(calibration or bag / "calibration")
+    stats = ProjectionStats()
+    frames = roadway_frames(bag, cal, stats)
+    truth = _truth(bag) if name == "oracle" else None
+    t0 = time.perf_counter()
+    trajectories = run_tracker(make_tracker(name, truth=truth), frames)
+    seconds = time.perf_counter() - t0
+    return to_frames(trajectories, [f.stamp_ns for f in frames]), seconds, \
+        sum(len(f) for f in frames), stats
+
+
+def _write_tracks(path: Path, tracks: Sequence[TracksArray]) -> None:
+    with BagWriter(path) as writer:
+        for frame in tracks:
+            writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
+
+
+def _cmd_track(argv: Sequence[str] | None) -> int:
+    p = argparse.ArgumentParser(prog="i24-track", description="offline batch tracking of a "
+                                "bag's detections")
+    p.add_argument("bag", type=Path)
+    p.add_argument("--tracker", default="bytetrack_l2", choices=TRACKER_NAMES)
+    p.add_argument("--out", type=Path, required=True, help="tracks bag to create")
+    p.add_argument("--calibration", type=Path, help="default: BAG/calibration")
+    args = p.parse_args(argv)
+    tracks, seconds, n_boxes, stats = _track(args.bag, args.tracker, args.calibration)
+    _write_tracks(args.out, tracks)
+    ids = {int(i) for t in tracks for i in t.ids}
+    print(f"i24-track: {args.tracker}: {n_boxes} boxes ({stats.dropped or 'none'} dropped in "
+          f"projection) -> {len(ids)} tracks in {seconds:.1f} s ({n_boxes / seconds:,.0f} "
+          f"boxes/s); wrote {args.out}")
+    return 0
+
+
+def _cmd_eval(argv: Sequence[str] | None) -> int:
+    p = argparse.ArgumentParser(prog="i24-eval", description="tracks vs truth: HOTA, CLEAR, "
+                                "IDF1, trajectory errors")
+    p.add_argument("tracks", type=Path)
+    p.add_argument("--truth", type=Path, required=True, help="scenario bag with the truth")
+    p.add_argument("--x-range", type=float, nargs=2, metavar=("LO", "HI"))
+    p.add_argument("--json", type=Path)
+    p.add_argument("--plots", type=Path, help="folder for time_space.png and errors.png")
+    args = p.parse_args(argv)
+    tracks = [t for _, t in BagReader(args.tracks).arrays([TRACKS_TOPIC])]
+    if not tracks:
+        raise I24Error(f"{args.tracks}: no tracks on {TRACKS_TOPIC}")
+    truth = _truth(args.truth)
+    x_range = _covered(args.truth, args.x_range)
+    overlap = {t.stamp_ns for t in truth} & {t.stamp_ns for t in tracks}
+    if not overlap:
+        raise I24Error(f"{args.tracks} and {args.truth} share no time stamps")
+    truth = [t for t in truth if min(overlap) <= t.stamp_ns <= max(overlap)]
+    scores = evaluate_tracks(roadway_sequence(truth, tracks, x_range))
+    errors, per_vehicle = trajectory_errors(truth, tracks, x_range)
+    print(f"x in {x_range} ft, {len(truth)} steps: {scores.row()}")
+    print(f"matched pairs {errors.pairs}: mean |x| {errors.x:.2f} ft, |y| {errors.y:.2f} ft, "
+          f"|speed| {errors.speed:.2f} ft/s")
+    if args.json:
+        args.json.write_text(json.dumps({**scores.__dict__, "x_error_ft": errors.x,
+                                         "y_error_ft": errors.y,
+                                         "speed_error_ft_s": errors.speed}, indent=1))
+    if args.plots:
+        args.plots.mkdir(parents=True, exist_ok=True)
+        time_space_plot(truth, tracks, x_range, args.plots / "time_space.png",
+                        args.tracks.name)
+        error_plot(per_vehicle, args.plots / "errors.png")
+        print(f"plots: {args.plots / 'time_space.png'}, {args.plots / 'errors.png'}")
+    return 0
+
+
+def _cmd_bench(argv: Sequence[str] | None) -> int:
+    p = argparse.ArgumentParser(prog="i24-bench-trackers", description="all trackers on one "
+                                "scenario, as a Markdown table")
+    p.add_argument("bag", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--trackers", nargs="+", default=list(TRACKER_NAMES), choices=TRACKER_NAMES)
+    args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    truth = _truth(args.bag)
+    x_range = _covered(args.bag, None)
+    lines = ["| tracker | HOTA | DetA | AssA | MOTA | IDF1 | Recall | IDs/GT | det/s |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    results = {}
+    for name in args.trackers:
+        tracks, seconds, n_boxes, _ = _track(args.bag, name, None)
+        s = evaluate_tracks(roadway_sequence(truth, tracks, x_range))
+        results[name] = {**s.__dict__, "det_per_s": n_boxes / seconds}
+        lines.append(f"| {name} | {s.hota:.3f} | {s.det_a:.3f} | {s.ass_a:.3f} | "
+                     f"{s.mota:.3f} | {s.idf1:.3f} | {s.recall:.3f} | {s.ids_per_gt:.2f} | "
+                     f"{n_boxes / seconds:,.0f} |")
+    table = "\n".join(lines)
+    (args.out / "trackers.md").write_text(table + "\n")
+    (args.out / "trackers.json").write_text(json.dumps(results, indent=1))
+    print(table)
+    print(f"wrote {args.out / 'trackers.md'} and trackers.json")
+    return 0
+
+
+def main_track(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``i24-track``."""
+    return run_cli("i24-track", _cmd_track, argv)
+
+
+def main_eval(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``i24-eval``."""
+    return run_cli("i24-eval", _cmd_eval, argv)
+
+
+def main_bench(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``i24-bench-trackers``."""
+    return run_cli("i24-bench-trackers", _cmd_bench, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main_track())

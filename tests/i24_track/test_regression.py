@@ -1,0 +1,63 @@
+"""All six trackers on the default scenario (seed 0): orderings and pinned scores.
+
+The pins fail on a drop of more than 0.02 (a rise is reported by failing too, so that a real
+improvement updates the pin deliberately).  The detections are projected with the reference
+homographies while the poles sway, which is what hurts ByteTrack-L2's 10-ft gate at camera
+hand-offs (seed, Sec. 5): it ranks below SORT / KIOU here until homographies are
+re-estimated (issue 7).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from i24_track.batch import run_tracker
+from i24_track.evaluate import TrackScores, evaluate_tracks, roadway_sequence
+from i24_track.trackers import TRACKER_NAMES, make_tracker
+from i24_track.trajectories import to_frames
+
+from .conftest import ScenarioRun
+
+#: (HOTA, MOTA, IDF1) on the default scenario, seed 0, frames not rendered.
+PINS = {
+    "sort": (0.5046, 0.8621, 0.7355),
+    "iout": (0.2541, 0.3706, 0.3187),
+    "kiou": (0.5048, 0.8630, 0.7356),
+    "bytetrack_l2": (0.4695, 0.8360, 0.6687),
+    "bytetrack_iou": (0.5076, 0.8621, 0.7473),
+    "oracle": (0.5713, 0.9778, 0.9888),
+}
+TOLERANCE = 0.02
+
+
+@pytest.fixture(scope="module")
+def scores(default_run: ScenarioRun) -> dict[str, TrackScores]:
+    stamps = [t.stamp_ns for t in default_run.truth]
+    out = {}
+    for name in TRACKER_NAMES:
+        trajectories = run_tracker(make_tracker(name, truth=default_run.truth),
+                                   default_run.frames)
+        tracks = to_frames(trajectories, stamps)
+        out[name] = evaluate_tracks(roadway_sequence(default_run.truth, tracks,
+                                                     default_run.covered))
+    return out
+
+
+def test_oracle_bounds_every_tracker(scores: dict[str, TrackScores]) -> None:
+    for name, s in scores.items():
+        assert scores["oracle"].hota >= s.hota, name
+        assert scores["oracle"].idf1 >= s.idf1, name
+
+
+def test_motion_models_beat_iou_alone(scores: dict[str, TrackScores]) -> None:
+    for name in ("sort", "kiou", "bytetrack_l2", "bytetrack_iou"):
+        assert scores[name].hota > scores["iout"].hota + 0.1, name
+
+
+@pytest.mark.parametrize("name", TRACKER_NAMES)
+def test_pinned_scores(scores: dict[str, TrackScores], name: str) -> None:
+    hota, mota, idf1 = PINS[name]
+    got = scores[name]
+    assert got.hota == pytest.approx(hota, abs=TOLERANCE)
+    assert got.mota == pytest.approx(mota, abs=TOLERANCE)
+    assert got.idf1 == pytest.approx(idf1, abs=TOLERANCE)
