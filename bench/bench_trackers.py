@@ -1,0 +1,79 @@
+"""Benchmark: tracker throughput (detections/s on one core) in a dense scene (figures).
+
+Synthetic roadway detections: ``--vehicles`` per direction on 4 lanes (the issue's dense
+case: >= 500 in view per direction), 60-mph traffic with speed noise, seen by overlapping
+cameras (each vehicle detected 1.5 times on average), 1 ft position noise, 5 % misses and
+random confidences.  Prints detections/s per tracker, median of ``--runs``, and the ratio to
+the whole I-24 instrument's rate (123,768,540 detections per hour = 34,380/s).
+Target (issue 5): >= 100,000 det/s for ByteTrack.
+
+    .venv/bin/python bench/bench_trackers.py [--vehicles 500] [--steps 200] [--runs 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from i24_msgs_py.arrays import RoadwayBoxesArray
+from i24_track.trackers import make_tracker
+
+INSTRUMENT = 123_768_540 / 3600
+STEP_NS = 100_000_000
+
+
+def scene(vehicles: int, steps: int, seed: int = 0) -> list[RoadwayBoxesArray]:
+    rng = np.random.default_rng(seed)
+    n = 2 * vehicles
+    direction = np.repeat([1, -1], vehicles)
+    lane = rng.integers(0, 4, n)
+    road_ft = vehicles / 4 * 80.0                   # ~80 ft headway per lane
+    x0 = rng.uniform(0, road_ft, n)
+    speed = rng.normal(88.0, 8.0, n)                # 60 mph
+    y = direction * (18.0 + 12.0 * lane)
+    length = rng.choice([15.0, 18.0, 20.0, 70.0], n, p=[0.5, 0.2, 0.2, 0.1])
+    frames = []
+    for k in range(steps):
+        x = (x0 + direction * speed * k * 0.1) % road_ft
+        copies = np.concatenate([np.arange(n), np.flatnonzero(rng.random(n) < 0.5)])
+        copies = copies[rng.random(len(copies)) > 0.05]
+        m = len(copies)
+        frames.append(RoadwayBoxesArray(
+            stamp_ns=k * STEP_NS, x=x[copies] + rng.normal(0, 1.0, m),
+            y=y[copies] + rng.normal(0, 0.5, m), length=length[copies] + rng.normal(0, 1, m),
+            width=np.full(m, 6.5), height=np.full(m, 5.5), direction=direction[copies],
+            classes=np.zeros(m), confidences=rng.uniform(0.2, 1.0, m),
+            camera_ids=np.full(m, "C", dtype=object)))
+    return frames
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--vehicles", type=int, default=500, help="per direction")
+    parser.add_argument("--steps", type=int, default=200)
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--trackers", nargs="+",
+                        default=["bytetrack_l2", "bytetrack_iou", "sort", "kiou", "iout"])
+    args = parser.parse_args()
+    frames = scene(args.vehicles, args.steps)
+    n_det = sum(len(f) for f in frames)
+    print(f"{args.vehicles} vehicles per direction, {n_det / len(frames):.0f} detections per "
+          f"step, {args.steps} steps; median of {args.runs} runs")
+    for name in args.trackers:
+        rates = []
+        for _ in range(args.runs):
+            tracker = make_tracker(name)
+            t0 = time.perf_counter()
+            for f in frames:
+                tracker.update(f)
+            rates.append(n_det / (time.perf_counter() - t0))
+        med = statistics.median(rates)
+        print(f"  {name:<14} {med:>10,.0f} det/s  ({med / INSTRUMENT:.1f}x the instrument)")
+    print("target: >= 100,000 det/s for ByteTrack")
+
+
+if __name__ == "__main__":
+    main()
