@@ -25,6 +25,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from matplotlib.path import Path as MplPath
 from tqdm import tqdm
 
 from i24_calib.boxes import roadway_to_state_corners
@@ -46,7 +47,7 @@ from i24_sim.drift import DriftModel, reference_calibration
 from i24_sim.geometry import Site, builtin_site, calibration_site
 from i24_sim.gps import gps_positions, instrumented_vehicles
 from i24_sim.render import make_texture, render_frame
-from i24_sim.scenario import Scenario
+from i24_sim.scenario import Scenario, ScenarioError
 from i24_sim.traffic import TrafficStats, Trajectories, simulate_traffic
 from i24_sim.views import project_view
 
@@ -71,9 +72,19 @@ class GenerationResult:
 
 
 def _site(scenario: Scenario) -> Site:
-    if scenario.road.source == "builtin":
-        return builtin_site(scenario.road)
-    return calibration_site(scenario.road)
+    site = (builtin_site(scenario.road) if scenario.road.source == "builtin"
+            else calibration_site(scenario.road))
+    missing = {int(p) for p in scenario.artifacts.missing_poles}
+    if missing:  # App. 8: a pole whose cameras deliver nothing
+        site = dataclasses.replace(site, cameras=tuple(c for c in site.cameras
+                                                       if c.pole not in missing))
+    known = set(site.camera_ids)
+    for key in ("masked_regions", "privacy_masks"):
+        for cam in getattr(scenario.artifacts, key):
+            if cam not in known:
+                raise ScenarioError(f"artifacts.{key}.{cam}: no such camera "
+                                    f"(cameras: {', '.join(sorted(known))})")
+    return site
 
 
 def _reference(site: Site, scenario: Scenario, drift: DriftModel, seed: int) -> Calibration:
@@ -84,6 +95,9 @@ def _reference(site: Site, scenario: Scenario, drift: DriftModel, seed: int) -> 
             if (cam.camera_id, d) in ref:
                 h, p = ref[(cam.camera_id, d)]
                 side = CameraSide(cam.camera_id, d, h, p, ext)
+                if side.name in scenario.artifacts.undefined_sides:  # App. 8
+                    side = CameraSide(cam.camera_id, d, np.full((3, 3), np.nan),
+                                      np.full((3, 4), np.nan), ext)
                 sides[side.name] = side
     return Calibration(site.roadway, sides, dict(MEAN_SIZE_FT))
 
@@ -132,7 +146,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
         for side in reference.sides.values():
             writer.write("/i24/homography", start_ns, HomographyRecord(
                 side.camera_id, Direction(side.direction), side.h, side.p, start_ns, 0,
-                HomographySource.REFERENCE, True))
+                HomographySource.REFERENCE, side.valid))
         for k in tqdm(range(scenario.n_frames), desc="frames", unit="frame",
                       disable=not progress):
             stamp = start_ns + int(round(k * _NS / scenario.fps))
@@ -169,6 +183,10 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
     rng = np.random.default_rng([seed, ci, k])
     det_corners, det_cls, det_conf = simulate_detections(
         view, classes, scenario.detections, rng, (camera.width, camera.height))
+    blind = scenario.artifacts.masked_regions.get(cam.camera_id)
+    if blind is not None and len(det_corners):  # App. 8: the detector sees nothing there
+        keep = ~MplPath(blind).contains_points(det_corners.mean(axis=1))
+        det_corners, det_cls, det_conf = det_corners[keep], det_cls[keep], det_conf[keep]
     writer.write(boxes_topic(cam.camera_id), stamp, ImageBoxesArray(
         stamp_ns=stamp, camera_id=cam.camera_id, corners=det_corners, classes=det_cls,
         confidences=det_conf))
@@ -179,7 +197,11 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
     counts["truth"] += len(classes)
     if textures:
         frame = render_frame(textures[cam.camera_id], camera, view.drawn_corners,
-                             traj.cls[rows][view.drawn], scenario.render, rng)
+                             traj.cls[rows][view.drawn], scenario.render, rng,
+                             k / scenario.fps, phase=ci)
+        privacy = scenario.artifacts.privacy_masks.get(cam.camera_id)
+        if privacy is not None:
+            cv2.fillPoly(frame, [np.round(np.array(privacy)).astype(np.int32)], (0, 0, 0))
         ok, jpeg = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY,
                                                 scenario.render.jpeg_quality])
         assert ok

@@ -89,10 +89,11 @@ def _surface(rx: np.ndarray, ry: np.ndarray, site: Site, rng: np.random.Generato
 
 
 def render_frame(texture: GroundTexture, camera: PinholeCamera, corners: np.ndarray,
-                 classes: np.ndarray, cfg: RenderConfig, rng: np.random.Generator
-                 ) -> np.ndarray:
+                 classes: np.ndarray, cfg: RenderConfig, rng: np.random.Generator,
+                 t: float = 0.0, phase: float = 0.0) -> np.ndarray:
     """One BGR frame (H, W, 3) uint8: ground through P's road-plane homography, then the
-    boxes (M, 8, 2) px (far first) as prisms: a shaded silhouette with a lit top face."""
+    boxes (M, 8, 2) px (far first) as prisms: a shaded silhouette with a lit top face; then
+    the illumination gain at time ``t`` s (``phase`` rad per camera), noise and blur."""
     to_image = camera.p[:, [0, 1, 3]] @ texture.to_state
     frame = cv2.warpPerspective(texture.image, to_image, (camera.width, camera.height),
                                 flags=cv2.INTER_LINEAR, borderValue=(120, 140, 150))
@@ -102,6 +103,10 @@ def render_frame(texture: GroundTexture, camera: PinholeCamera, corners: np.ndar
         cv2.fillConvexPoly(frame, cv2.convexHull(box), (colour * 0.6).tolist(), cv2.LINE_AA, 2)
         cv2.fillConvexPoly(frame, box[[4, 5, 7, 6]], np.minimum(colour * 1.1, 255).tolist(),
                            cv2.LINE_AA, 2)
+    if cfg.illumination > 0:  # clouds and sun: a slow gain change, out of phase per camera
+        gain = 1.0 + cfg.illumination * np.sin(2 * np.pi * t / cfg.illumination_period_s
+                                               + phase)
+        frame = cv2.convertScaleAbs(frame, alpha=gain)
     if cfg.noise_sigma > 0:
         frame = cv2.add(frame, _noise(frame.shape, cfg.noise_sigma, rng), dtype=cv2.CV_8U)
     if cfg.blur:

@@ -131,12 +131,18 @@ class RenderConfig:
     jpeg_quality: int = 75
     noise_sigma: float = 2.0
     blur: bool = False
+    illumination: float = 0.0          # relative amplitude of slow brightness changes
+    illumination_period_s: float = 40.0
 
     def validate(self) -> None:
         if not 1 <= self.jpeg_quality <= 100:
             raise ScenarioError(f"render.jpeg_quality: must be in [1, 100], got "
                                 f"{self.jpeg_quality}")
         _positive("render.noise_sigma", self.noise_sigma, strict=False)
+        if not 0.0 <= self.illumination < 1.0:
+            raise ScenarioError(f"render.illumination: must be in [0, 1), got "
+                                f"{self.illumination}")
+        _positive("render.illumination_period_s", self.illumination_period_s)
 
 
 @dataclass(frozen=True)
@@ -178,6 +184,39 @@ class GpsConfig:
 
 
 @dataclass(frozen=True)
+class ArtifactsConfig:
+    """The real system's artifacts (seed, App. 8), all off by default.
+
+    Attributes:
+        missing_poles: pole numbers whose cameras deliver nothing.
+        undefined_sides: camera-sides (``P01C01_EB``) whose reference homography is
+            undefined (NaN), as the EB sides of poles 1-7 in the I-24 Video data.
+        masked_regions: ``{camera_id: [[x, y], ...]}`` image polygons where the detector is
+            blind (its boxes there are dropped).
+        privacy_masks: ``{camera_id: [[x, y], ...]}`` image polygons blacked out in frames.
+    """
+
+    missing_poles: tuple[str, ...] = ()
+    undefined_sides: tuple[str, ...] = ()
+    masked_regions: dict[str, list[list[float]]] = field(default_factory=dict)
+    privacy_masks: dict[str, list[list[float]]] = field(default_factory=dict)
+
+    def validate(self) -> None:
+        for pole in self.missing_poles:
+            if not pole.isdigit():
+                raise ScenarioError(f"artifacts.missing_poles: {pole!r} is not a pole number")
+        for side in self.undefined_sides:
+            if not side.endswith(("_EB", "_WB")):
+                raise ScenarioError(f"artifacts.undefined_sides: {side!r} is not like "
+                                    "P01C01_EB")
+        for key in ("masked_regions", "privacy_masks"):
+            for cam, poly in getattr(self, key).items():
+                if len(poly) < 3 or any(len(pt) != 2 for pt in poly):  # type: ignore[arg-type]
+                    raise ScenarioError(f"artifacts.{key}.{cam}: needs a polygon of >= 3 "
+                                        "[x, y] points")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One synthetic run."""
 
@@ -191,6 +230,7 @@ class Scenario:
     render: RenderConfig = field(default_factory=RenderConfig)
     detections: DetectionConfig = field(default_factory=DetectionConfig)
     gps: GpsConfig = field(default_factory=GpsConfig)
+    artifacts: ArtifactsConfig = field(default_factory=ArtifactsConfig)
 
     def validate(self) -> None:
         _positive("duration_s", self.duration_s)
@@ -198,7 +238,7 @@ class Scenario:
         if self.fps not in (1.0, 2.0, 5.0, 10.0, 15.0, 30.0):
             raise ScenarioError(f"fps: must be one of 1, 2, 5, 10, 15, 30, got {self.fps}")
         for part in (self.road, self.traffic, self.drift, self.render, self.detections,
-                     self.gps):
+                     self.gps, self.artifacts):
             part.validate()
 
     @property
@@ -237,8 +277,12 @@ def _convert(hint: Any, value: Any, name: str) -> Any:
     elif hint is str:
         ok = isinstance(value, str)
     elif origin is tuple:
-        ok = isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value)
-        value = tuple(value) if ok else value
+        ok = isinstance(value, (list, tuple)) and all(isinstance(v, (str, int)) for v in value)
+        value = tuple(str(v) for v in value) if ok else value
+    elif origin is dict and name.startswith("artifacts."):
+        ok = isinstance(value, dict) and all(isinstance(v, list) for v in value.values())
+        value = {str(k): [list(map(float, pt)) for pt in v] for k, v in value.items()} \
+            if ok else value
     elif origin is dict:
         ok = isinstance(value, dict) and all(isinstance(v, (int, float)) for v in value.values())
         value = {str(k): float(v) for k, v in value.items()} if ok else value
