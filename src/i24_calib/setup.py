@@ -21,6 +21,7 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
+            "i24-homography-server = i24_calib.nodes.homography_server:main",
             "i24-calib = i24_calib.cli:main",
         ],
     },

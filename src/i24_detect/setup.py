@@ -21,6 +21,7 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
+            "i24-detector = i24_detect.nodes.detector_node:main",
         ],
     },
 )

@@ -23,6 +23,7 @@ setup(
         "console_scripts": [
             "i24-record = i24_msgs_py.nodes.record:main",
             "i24-play = i24_msgs_py.nodes.play:main",
+            "i24-launch = i24_msgs_py.nodes.launch:main",
         ],
     },
 )

@@ -132,9 +132,9 @@ def test_nms_and_sparse_assignment() -> None:
     # two tracks competing for one box; hungarian gives the pair count, greedy the cheapest
     i, j, c = np.array([0, 0, 1]), np.array([0, 1, 0]), np.array([1.0, 3.0, 1.5])
     rows, cols = sparse_assignment(i, j, c, 2, 2)
-    assert sorted(zip(rows.tolist(), cols.tolist())) == [(0, 1), (1, 0)]   # 3 + 1.5
+    assert sorted(zip(rows.tolist(), cols.tolist(), strict=True)) == [(0, 1), (1, 0)]   # 3 + 1.5
     rows, cols = sparse_assignment(i, j, c, 2, 2, "greedy")
-    assert sorted(zip(rows.tolist(), cols.tolist())) == [(0, 0)]           # 1 first
+    assert sorted(zip(rows.tolist(), cols.tolist(), strict=True)) == [(0, 0)]           # 1 first
 
 
 def test_kalman_tracker_is_the_default() -> None:

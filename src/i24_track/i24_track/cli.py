@@ -27,7 +27,7 @@ from i24_track.projection import ProjectionStats
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 from i24_track.trajectories import to_frames
 
-__all__ = ["main_track", "main_eval", "main_bench"]
+__all__ = ["main_bench", "main_eval", "main_track"]
 
 TRUTH_TOPIC = "/i24/truth/tracks"
 

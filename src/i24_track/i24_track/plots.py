@@ -10,10 +10,10 @@ import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
 
-__all__ = ["time_space_plot", "error_plot"]
+__all__ = ["error_plot", "time_space_plot"]
 
 
-def _pyplot():  # noqa: ANN202
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")

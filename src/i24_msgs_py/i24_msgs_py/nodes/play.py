@@ -19,6 +19,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
 from i24_msgs_py.bag import BagReader, RawMessage
@@ -174,12 +175,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _play(argv: Sequence[str] | None) -> int:
-    args = _parser().parse_args(argv)
+    full = list(sys.argv[1:] if argv is None else argv)
+    args = _parser().parse_args(remove_ros_args(["prog", *full])[1:])  # --ros-args: rclpy's
     options = PlayOptions(rate=args.rate, start_offset=args.start, duration=args.duration,
                           loop=args.loop, clock_hz=args.clock, topics=tuple(args.topics),
                           wait_for_subscribers=args.wait_for_subscribers)
     reader = BagReader(args.bag)
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     try:
         player = Player(reader, options)
 

@@ -20,6 +20,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
 
 from i24_msgs_py.bag import BagWriter
 from i24_msgs_py.cli import run_cli
@@ -98,7 +99,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _record(argv: Sequence[str] | None) -> int:
-    args = _parser().parse_args(argv)
+    full = list(sys.argv[1:] if argv is None else argv)
+    args = _parser().parse_args(remove_ros_args(["prog", *full])[1:])  # --ros-args: rclpy's
     if not (args.topics or args.all or args.regex):
         raise I24Error("nothing to record: give topic names, -e REGEX or -a")
     if args.regex:
@@ -112,7 +114,7 @@ def _record(argv: Sequence[str] | None) -> int:
     def on_signal(signum: int, _frame: object) -> None:
         stop["flag"] = True
 
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, on_signal)
     writer = BagWriter(out, compress=not args.no_compress)

@@ -1,0 +1,1 @@
+"""rclpy adapters of i24_calib."""

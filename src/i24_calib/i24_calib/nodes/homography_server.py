@@ -1,0 +1,71 @@
+"""``i24-homography-server``: serves each camera-side's homography valid at a stamp.
+
+Loads the reference calibration (a calibration folder) and any homography series bags
+(``series``: bags with ``Homography`` messages, e.g. from ``i24-calib reestimate``), answers
+``/i24/get_homography`` with the fallback order dynamic -> online -> static -> sift ->
+reference, and publishes every record latched (transient local) on ``/i24/homography``.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from rclpy.node import Node
+
+from i24_calib.calibration import Calibration
+from i24_calib.homography_store import HomographyStore
+from i24_msgs.msg import Homography
+from i24_msgs.srv import GetHomography
+from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource
+from i24_msgs_py.bag import BagReader
+from i24_msgs_py.convert import stamp_to_ns, to_msg
+from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
+from i24_msgs_py.topics import GET_HOMOGRAPHY_SERVICE, HOMOGRAPHY_TOPIC, QosKind, qos_profile
+
+__all__ = ["HomographyServer", "main"]
+
+
+class HomographyServer(Node):
+    def __init__(self, name: str = "homography_server", **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        folder = declare(self, "calibration", "", "reference calibration folder")
+        series = declare(self, "series", [""], "bags of Homography series (dynamic, static)")
+        if not folder:
+            raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
+        self.store = HomographyStore()
+        cal = Calibration.load(folder)
+        self.store.add(HomographyRecord(s.camera_id, Direction(s.direction), s.h, s.p, 0, 0,
+                                        HomographySource.REFERENCE, s.valid)
+                       for s in cal.sides.values())
+        for bag in (b for b in series if b):
+            self.store.add(r for _, r in BagReader(bag).arrays([HOMOGRAPHY_TOPIC]))
+        self.diag = Diagnostics(self)
+        self.pub = self.create_publisher(Homography, HOMOGRAPHY_TOPIC,
+                                         qos_profile(QosKind.LATCHED))
+        for rec in self.store.records():
+            self.pub.publish(to_msg(rec))
+        self.create_service(GetHomography, GET_HOMOGRAPHY_SERVICE, self.on_request)
+        self.get_logger().info(f"serving {len(self.store.sides)} camera-sides")
+
+    def on_request(self, request: GetHomography.Request,
+                   response: GetHomography.Response) -> GetHomography.Response:
+        self.diag.count("requests")
+        found = self.store.lookup(request.camera_id, int(request.direction),
+                                  stamp_to_ns(request.stamp))
+        response.found = found.record is not None
+        response.reason = found.reason
+        if found.record is not None:
+            response.homography = to_msg(found.record)
+        else:
+            self.diag.count("not_found")
+        return response
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run_node("i24-homography-server", HomographyServer, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

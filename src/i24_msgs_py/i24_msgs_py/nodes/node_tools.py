@@ -1,0 +1,132 @@
+"""Helpers every i24 node uses: declared, range-checked parameters; /diagnostics counters;
+a main() that spins a node with clean SIGINT/SIGTERM handling."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from i24_msgs_py.env import configure_ros_environment
+from i24_msgs_py.errors import I24Error
+from i24_msgs_py.topics import DIAGNOSTICS_TOPIC
+
+__all__ = ["Diagnostics", "ParameterError", "declare", "run_node"]
+
+
+class ParameterError(I24Error):
+    """A node parameter has an invalid value; the message names it and its valid range."""
+
+
+def declare(node: Node, name: str, default: Any, description: str,
+            value_range: tuple[float, float] | None = None,
+            choices: Sequence[str] | None = None) -> Any:
+    """Declare a parameter with a descriptor (and range), return its value or refuse it."""
+    descriptor = ParameterDescriptor(description=description)
+    where = ""
+    if value_range is not None:
+        lo, hi = value_range
+        if isinstance(default, int) and not isinstance(default, bool):
+            descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi),
+                                                     step=1)]
+        else:
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                                  to_value=float(hi))]
+        where = f" (valid range {lo} .. {hi})"
+    if choices:
+        descriptor.additional_constraints = f"one of: {', '.join(choices)}"
+        where = f" (one of: {', '.join(choices)})"
+    try:
+        value = node.declare_parameter(name, default, descriptor).value
+    except (InvalidParameterValueException, ParameterException) as exc:
+        raise ParameterError(f"node {node.get_name()}: parameter '{name}' is invalid{where}: "
+                             f"{exc}") from None
+    if choices and value not in choices:
+        raise ParameterError(f"node {node.get_name()}: parameter '{name}' = {value!r} is not "
+                             f"one of {', '.join(choices)}")
+    return value
+
+
+class Diagnostics:
+    """Counters and latencies of a node, published on /diagnostics at ``rate_hz``."""
+
+    def __init__(self, node: Node, rate_hz: float = 1.0) -> None:
+        self.node = node
+        self.counts: dict[str, int] = {}
+        self.latencies_ms: list[float] = []
+        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        node.create_timer(1.0 / rate_hz, self.publish)
+
+    def count(self, key: str, n: int = 1) -> None:
+        self.counts[key] = self.counts.get(key, 0) + int(n)
+
+    def latency_from(self, stamp_ns: int) -> None:
+        """Record the delay from a message's capture stamp to now."""
+        self.latencies_ms.append((time.time_ns() - stamp_ns) / 1e6)
+        if len(self.latencies_ms) > 10_000:
+            del self.latencies_ms[:5_000]
+
+    def values(self) -> dict[str, str]:
+        out = {k: str(v) for k, v in sorted(self.counts.items())}
+        if self.latencies_ms:
+            lat = np.array(self.latencies_ms)
+            out["latency_p50_ms"] = f"{np.percentile(lat, 50):.1f}"
+            out["latency_p99_ms"] = f"{np.percentile(lat, 99):.1f}"
+        return out
+
+    def publish(self) -> None:
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.node.get_name(),
+                                  message="running", hardware_id="i24",
+                                  values=[KeyValue(key=k, value=v)
+                                          for k, v in self.values().items()])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+
+def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None = None,
+             on_shutdown: Callable[[Node], None] | None = None) -> int:
+    """Init rclpy with ``argv`` (``--ros-args`` included), build the node, spin until SIGINT or
+    SIGTERM, call ``on_shutdown``, shut down.  A bad parameter exits 2 with one line."""
+    configure_ros_environment()
+    rclpy.init(args=list(sys.argv if argv is None else argv),
+               signal_handler_options=SignalHandlerOptions.NO)
+    stop = {"flag": False}
+
+    def handler(signum: int, _frame: object) -> None:
+        stop["flag"] = True
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, handler)
+    try:
+        node = factory()
+    except I24Error as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop["flag"]:
+            executor.spin_once(timeout_sec=0.05)
+        if on_shutdown is not None:
+            on_shutdown(node)
+        for _ in range(20):  # let the last publications go out
+            executor.spin_once(timeout_sec=0.01)
+    except ExternalShutdownException:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

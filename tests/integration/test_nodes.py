@@ -1,0 +1,87 @@
+"""Nodes in-process with parameter overrides: faults are counted, not fatal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from i24_calib.calibration import Calibration
+from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
+from i24_msgs_py.convert import to_msg
+
+rclpy = pytest.importorskip("rclpy")
+from rclpy.parameter import Parameter  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def ros(ros_domain: int):
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def test_projector_drops_cameras_without_homography(ros: None, tmp_path: Path,
+                                                    circle_calibration: Calibration) -> None:
+    from i24_track.nodes.roadway_projector import RoadwayProjector
+
+    circle_calibration.save(tmp_path / "cal")
+    node = RoadwayProjector("projector_test", parameter_overrides=[
+        Parameter("calibration", value=str(tmp_path / "cal")),
+        Parameter("cameras", value=["P01C01", "P09C09"])])
+    try:
+        # no homography received yet for either camera: everything is dropped and counted
+        node.on_boxes(to_msg(ImageBoxesArray(stamp_ns=10, camera_id="P09C09",
+                                             corners=np.zeros((2, 8, 2)), classes=[0, 0],
+                                             confidences=[1, 1])))
+        assert node.diag.counts["dropped_no_homography"] == 2
+        from i24_msgs_py.arrays import Direction, HomographyRecord
+
+        side = circle_calibration.side("P01C01", 1)
+        node.on_homography(to_msg(HomographyRecord("P01C01", Direction.EB, side.h, side.p)))
+        corners, _ = circle_calibration.roadway_to_image(
+            "P01C01", 1, np.array([2250.0]), np.array([30.0]), np.array([15.0]),
+            np.array([6.0]), np.array([5.0]), np.array([1]))
+        node.on_boxes(to_msg(ImageBoxesArray(stamp_ns=11, camera_id="P01C01", corners=corners,
+                                             classes=[0], confidences=[0.9])))
+        assert node.diag.counts["messages_out"] == 1     # the other camera is unaffected
+        bad = to_msg(ImageBoxesArray(stamp_ns=12, camera_id="P01C01"))
+        bad.corners.append(1.0)                           # corners not a multiple of 16
+        node.on_boxes(bad)
+        assert node.diag.counts["malformed"] == 1
+    finally:
+        node.destroy_node()
+
+
+def test_tracker_counts_late_messages(ros: None) -> None:
+    from i24_track.nodes.tracker_node import TrackerNode
+
+    node = TrackerNode("tracker_test", parameter_overrides=[
+        Parameter("latency_window_s", value=0.2), Parameter("tracker", value="sort")])
+    try:
+        def msg(stamp_s: float) -> object:
+            return to_msg(RoadwayBoxesArray(stamp_ns=int(stamp_s * 1e9)))
+
+        for t in (1.0, 1.1, 1.5):      # 1.0 and 1.1 are released once 1.5 arrives
+            node.on_boxes(msg(t))
+        assert node.diag.counts["steps"] == 2
+        node.on_boxes(msg(1.05))       # older than what was released: late
+        assert node.diag.counts["dropped_late"] == 1
+        node.flush()
+        assert node.diag.counts["steps"] == 3
+    finally:
+        node.destroy_node()
+
+
+def test_parameter_range_is_declared(ros: None) -> None:
+    from i24_track.nodes.tracker_node import TrackerNode
+
+    node = TrackerNode("tracker_desc")
+    try:
+        desc = node.describe_parameter("latency_window_s")
+        assert desc.floating_point_range[0].to_value == 10.0
+    finally:
+        node.destroy_node()
