@@ -35,7 +35,7 @@ launch:
       name: tracker
       param:
         - {name: tracker, value: $(var tracker)}
-        - {name: latency_window_s, value: 0.3}
+        - {name: latency_window_s, value: 0.5}
   - node:
       exec: i24-record
       name: recorder

@@ -1,15 +1,16 @@
 """``make demo``: the main job, as far as it exists, on the embedded default scenario.
 
 1. Generate ``scenarios/default.yaml`` (seed 0) into ``bags/default`` unless it is there.
-2. Replay 10 s of every camera's detection topic with ``i24-play`` into ``i24-record`` across
-   processes (a real ROS 2 graph on loopback) and check nothing was lost.
+2. Launch the streaming graph (``launch/graph.launch.yaml``: homography server, a detector
+   per camera replaying the detection set, roadway projector, ByteTrack-L2 tracker, recorder;
+   one process each), play the scenario's frames into it at 1x with ``i24-play``, and score
+   the recorded tracks with ``i24-eval`` (table and plots).
 3. Project every detection to roadway coordinates with the bag's reference calibration and
    evaluate it against the exact truth at lax IoU 0.1, per camera-side; time-space plot.
 4. Fuse all cameras with each of the six trackers (SORT, IOUT, KIOU, ByteTrack-L2,
    ByteTrack-IoU, Oracle) offline, write the tracks to MCAP bags and score them against
    truth: HOTA, DetA, AssA, MOTA, IDF1, IDs per truth vehicle.
-Still to come (open issues): the streaming node graph (homography service, projection and
-tracker nodes), homography re-estimation, the neural detector.
+Still to come (open issues): homography re-estimation, the neural detector.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy as np
 from i24_calib.calibration import Calibration
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.env import configure_ros_environment
-from i24_msgs_py.topics import boxes_topic
+from i24_msgs_py.topics import boxes_topic, image_topic
 from i24_sim.generate import TRUTH_TOPIC
 from i24_track.detection_eval import MatchCounts, match_frame
 from i24_track.projection import ProjectionStats, project_image_boxes
@@ -36,7 +37,6 @@ ROOT = Path(__file__).resolve().parents[1]
 BAG = ROOT / "bags" / "default"
 OUT = ROOT / "out" / "demo"
 BIN = Path(sys.executable).parent
-REPLAY_S = 10.0
 
 
 def step_generate() -> None:
@@ -50,23 +50,39 @@ def step_generate() -> None:
     print(f"[1/4] generated the default scenario in {time.perf_counter() - t0:.0f} s")
 
 
-def step_replay(cameras: list[str]) -> Path:
-    rec = OUT / "recorded"
+def step_graph(cameras: list[str]) -> None:
+    """The streaming graph as separate processes, fed the scenario's frames at 1x."""
+    rec = OUT / "graph_tracks"
     shutil.rmtree(rec, ignore_errors=True)
-    topics = [boxes_topic(c) for c in cameras]
-    recorder = subprocess.Popen([str(BIN / "i24-record"), *topics, "-o", str(rec)],
-                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    played = subprocess.run([str(BIN / "i24-play"), str(BAG), "--topics", *topics,
-                             "--duration", str(REPLAY_S), "--wait-for-subscribers", "20"],
+    graph = subprocess.Popen([str(BIN / "i24-launch"), str(ROOT / "launch" / "graph.launch.yaml"),
+                              f"bag:={BAG}", f"out:={rec}", f"camera:=[{','.join(cameras)}]"],
+                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    assert graph.stdout is not None
+    up = ""
+    while "nodes up" not in up and graph.poll() is None:
+        up = graph.stdout.readline().strip()
+    print(f"[2/4] {up}")
+    played = subprocess.run([str(BIN / "i24-play"), str(BAG), "--topics",
+                             *[image_topic(c) for c in cameras], "--wait-for-subscribers", "30"],
                             capture_output=True, text=True)
-    time.sleep(0.5)
-    recorder.send_signal(signal.SIGINT)
-    out, _ = recorder.communicate(timeout=60)
-    n_played = int(played.stdout.split("published ")[1].split()[0])
-    n_rec = len(list(BagReader(rec).messages()))
-    print(f"[2/4] i24-play -> i24-record: {n_played} detection messages played, {n_rec} "
-          f"recorded ({'nothing lost' if n_rec == n_played else 'LOST SOME'})")
-    return rec
+    time.sleep(2.0)
+    graph.send_signal(signal.SIGINT)
+    graph.communicate(timeout=60)
+    counts: dict[str, int] = {}
+    last: dict[str, dict[str, str]] = {}
+    for raw, msg in BagReader(rec).read():
+        counts[raw.topic] = counts.get(raw.topic, 0) + 1
+        if raw.topic == "/diagnostics":
+            for s in msg.status:
+                last[s.name] = {kv.key: kv.value for kv in s.values}
+    print(f"  {played.stdout.strip()}; recorded {counts.get('/i24/roadway/boxes', 0)} roadway "
+          f"box messages and {counts.get('/i24/tracks', 0)} track messages")
+    for name in ("roadway_projector", "tracker"):
+        drops = {k: v for k, v in last.get(name, {}).items() if k.startswith("dropped")}
+        print(f"  {name}: {drops or 'nothing dropped'}")
+    result = subprocess.run([str(BIN / "i24-eval"), str(rec), "--truth", str(BAG), "--plots",
+                             str(OUT / "graph_plots")], capture_output=True, text=True)
+    print("  streamed tracks: " + result.stdout.strip().replace("\n", "\n  "))
 
 
 def step_evaluate(cal: Calibration) -> None:
@@ -167,7 +183,7 @@ def main() -> int:
     OUT.mkdir(parents=True, exist_ok=True)
     step_generate()
     cal = Calibration.load(BAG / "calibration")
-    step_replay(cal.camera_ids)
+    step_graph(cal.camera_ids)
     step_evaluate(cal)
     step_track(cal)
     print(f"outputs: {BAG} (scenario bag), {OUT} (recording, tracks, plots)")

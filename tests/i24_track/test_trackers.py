@@ -139,3 +139,29 @@ def test_nms_and_sparse_assignment() -> None:
 
 def test_kalman_tracker_is_the_default() -> None:
     assert isinstance(KalmanTracker(), KalmanTracker)
+
+
+def test_reorder_buffer_releases_complete_stamps_at_once() -> None:
+    from i24_track.reorder import ReorderBuffer
+
+    buf = ReorderBuffer(window_ns=5 * S, expected=2)
+    assert buf.push(boxes(0, [1.0], [20.0], [0.9])) == []
+    out = buf.push(boxes(0, [9.0], [20.0], [0.9]))             # second camera: complete
+    assert [len(o) for o in out] == [2]
+    assert buf.push(boxes(2 * S, [1.0], [20.0], [0.9])) == []   # incomplete: wait
+    assert buf.push(boxes(S, [1.0], [20.0], [0.9])) == []       # an older stamp arrives
+    assert [o.stamp_ns for o in buf.push(boxes(8 * S, [], [], []))] == [S, 2 * S]  # window
+    assert buf.push(boxes(0, [], [], [])) == [] and buf.late == 1
+
+
+def test_reorder_buffer_learns_the_camera_count() -> None:
+    from i24_track.reorder import LEARN_STEPS, ReorderBuffer
+
+    buf = ReorderBuffer(window_ns=3 * S)
+    released = []
+    for k in range(LEARN_STEPS + 10):
+        for _ in range(3):  # three cameras per stamp, all on time
+            released += buf.push(boxes(k * S, [1.0], [20.0], [0.9]))
+    assert all(len(r) == 3 for r in released) and buf.late == 0
+    # learned: the last stamps left without waiting for the window
+    assert released[-1].stamp_ns == (LEARN_STEPS + 9) * S

@@ -65,7 +65,7 @@ def test_tracker_counts_late_messages(ros: None) -> None:
         def msg(stamp_s: float) -> object:
             return to_msg(RoadwayBoxesArray(stamp_ns=int(stamp_s * 1e9)))
 
-        for t in (1.0, 1.1, 1.5):      # 1.0 and 1.1 are released once 1.5 arrives
+        for t in (1.0, 1.1, 1.5):      # one camera: each stamp is complete on arrival
             node.on_boxes(msg(t))
         assert node.diag.counts["steps"] == 2
         node.on_boxes(msg(1.05))       # older than what was released: late

@@ -42,11 +42,14 @@ class TrackerNode(Node):
         super().__init__(name, **kwargs)
         tracker = declare(self, "tracker", "bytetrack_l2", "tracker to run",
                           choices=STREAMING_TRACKERS)
-        window = declare(self, "latency_window_s", 0.3, "reorder window (s)", (0.0, 10.0))
+        window = declare(self, "latency_window_s", 0.5, "longest wait for a late camera (s)",
+                         (0.0, 10.0))
         self.markers_every = declare(self, "markers_every", 5, "publish markers every n-th "
                                      "step (0 = never)", (0, 1000))
         self.tracker = make_tracker(tracker)
-        self.buffer = ReorderBuffer(int(window * 1e9))
+        expected = declare(self, "expected_cameras", 0, "messages per stamp to wait for "
+                           "(0 = learn from the stream)", (0, 10_000))
+        self.buffer = ReorderBuffer(int(window * 1e9), expected)
         self.window_s = window
         self.last_arrival = time.monotonic()
         self.diag = Diagnostics(self)
