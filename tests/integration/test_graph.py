@@ -121,6 +121,40 @@ def test_sigint_mid_run_leaves_a_readable_bag(sample_bag: Path, tmp_path: Path,
     assert 0 < len(tracks) < FRAMES
 
 
+def test_compose_runs_the_graph_in_one_process(sample_bag: Path, tmp_path: Path,
+                                               ros_domain: int) -> None:
+    out = tmp_path / "tracks"
+    graph = _launch(sample_bag, out, "--compose")
+    assert graph.stdout is not None
+    line = graph.stdout.readline()
+    assert "7 nodes in-process, 1 processes" in line
+    try:
+        time.sleep(8.0)  # discovery in one process
+        assert _play(sample_bag).returncode == 0
+        time.sleep(2.0)
+    finally:
+        code, err = _stop(graph)
+    assert code == 0, err
+    assert len(list(BagReader(out).arrays(["/i24/tracks"]))) == FRAMES
+
+
+def test_respawn_restarts_a_dead_node(tmp_path: Path, ros_domain: int) -> None:
+    launch = tmp_path / "respawn.launch.yaml"
+    launch.write_text("launch:\n  - node:\n      exec: i24-tracker\n      name: tracker_r\n"
+                      "      respawn: true\n      respawn_delay: 0.2\n")
+    graph = subprocess.Popen([str(BIN / "i24-launch"), str(launch)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=os.environ)
+    try:
+        _wait_up(graph)
+        subprocess.run(["pkill", "-KILL", "-f", "__node:=tracker_r"], check=False)
+        time.sleep(3.0)
+        assert graph.poll() is None  # still running: the node came back
+    finally:
+        code, err = _stop(graph)
+    assert code == 0
+    assert "node tracker_r exited (-9); respawning" in err
+
+
 def test_a_dead_node_is_reported(sample_bag: Path, tmp_path: Path, ros_domain: int) -> None:
     graph = _launch(sample_bag, tmp_path / "tracks")
     try:

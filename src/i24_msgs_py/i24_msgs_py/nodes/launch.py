@@ -127,7 +127,7 @@ def _compose(specs: Sequence[NodeSpec]) -> int:
 
     from i24_msgs_py.nodes.registry import NODE_CLASSES
 
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # not our argv
     others = [s for s in specs if s.executable not in NODE_CLASSES]
     launcher = Launcher(others)
     stop = {"flag": False}
