@@ -1,9 +1,10 @@
 """Benchmark: how many cameras the streaming graph sustains in real time (figures).
 
 For N cameras (built-in geometry, 3 per pole) it starts the homography server, the roadway
-projector and the tracker as separate processes, publishes every camera's ImageBoxes (~20 boxes) at 10 fps
-stamped with the current time for ``--seconds``, and measures loss (roadway messages
-received vs sent) and the latency from frame stamp to track publication (p50 / p99).
+projector and the tracker as separate processes, publishes every camera's ImageBoxes (~20
+boxes) at 10 fps stamped with the current time for ``--seconds``, and measures loss
+(roadway messages received vs sent) and the latency from frame stamp to track publication
+(p50 / p99).
 Target (issue 6): >= 24 cameras with zero loss and p99 <= 250 ms.
 
     .venv/bin/python bench/bench_graph.py [--cameras 8 16 24 32] [--seconds 10]
