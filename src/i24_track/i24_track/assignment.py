@@ -83,3 +83,76 @@ def sparse_assignment(i: np.ndarray, j: np.ndarray, cost: np.ndarray, n_rows: in
             rows.append(ri[r[ok]])
             cols.append(cj[c[ok]])
     return np.concatenate(rows), np.concatenate(cols)
+
+
+def max_weight_assignment(i: np.ndarray, j: np.ndarray, weight: np.ndarray, n_rows: int,
+                          n_cols: int) -> np.ndarray:
+    """Indices of the pairs (into ``i, j, weight``) of the matching that maximizes the total
+    ``weight`` (> 0), any other pair being allowed at weight 0: what
+    ``linear_sum_assignment(-dense)`` keeps of the dense matrix's positive pairs (up to ties),
+    solved per connected component."""
+    i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
+    w = np.asarray(weight, np.float64)
+    edge = np.flatnonzero(w > 0)
+    if len(edge) == 0:
+        return np.zeros(0, np.int64)
+    ie, je = i[edge], j[edge]
+    # Fast path: an edge whose row and column have no other edge is its own component.
+    lone = (np.bincount(ie, minlength=n_rows)[ie] == 1) & (np.bincount(je, minlength=n_cols)[je]
+                                                           == 1)
+    chosen = [edge[lone]]
+    if lone.all():
+        return chosen[0]
+    edge, ie, je = edge[~lone], ie[~lone], je[~lone]
+    graph = sparse.coo_matrix((np.ones(len(edge)), (ie, n_rows + je)),
+                              shape=(n_rows + n_cols, n_rows + n_cols))
+    n_comp, label = connected_components(graph, directed=False)
+    comp = label[ie]
+    rows_in = np.bincount(label[np.unique(ie)], minlength=n_comp)
+    cols_in = np.bincount(label[n_rows + np.unique(je)], minlength=n_comp)
+    star = ((rows_in == 1) | (cols_in == 1))[comp]
+    chosen.append(_best_edge_per_component(edge[star], comp[star], w[edge[star]]))
+    square = ((rows_in == 2) & (cols_in == 2))[comp]
+    chosen.append(_two_by_two(edge[square], ie[square], je[square], comp[square],
+                              w[edge[square]]))
+    rest = np.flatnonzero(~star & ~square)
+    if len(rest):
+        order = rest[np.argsort(comp[rest], kind="stable")]
+        for block in np.split(order, np.flatnonzero(np.diff(comp[order])) + 1):
+            ri, ci = np.unique(ie[block], return_inverse=True)
+            cj, cjn = np.unique(je[block], return_inverse=True)
+            dense = np.zeros((len(ri), len(cj)))
+            index = np.full((len(ri), len(cj)), -1)
+            dense[ci, cjn] = w[edge[block]]
+            index[ci, cjn] = edge[block]
+            r, c = linear_sum_assignment(-dense)
+            ok = dense[r, c] > 0
+            chosen.append(index[r[ok], c[ok]])
+    return np.concatenate(chosen)
+
+
+def _best_edge_per_component(edge: np.ndarray, comp: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """One row (or one column) with several edges: the heaviest edge wins."""
+    if len(edge) == 0:
+        return edge
+    order = np.lexsort((-w, comp))
+    first = np.concatenate([[True], np.diff(comp[order]) != 0])
+    return edge[order[first]]
+
+
+def _two_by_two(edge: np.ndarray, ie: np.ndarray, je: np.ndarray, comp: np.ndarray,
+                w: np.ndarray) -> np.ndarray:
+    """Components of two rows and two columns: the better of the two perfect matchings
+    (a missing edge weighs 0), vectorized."""
+    if len(edge) == 0:
+        return edge
+    uc, k = np.unique(comp, return_inverse=True)
+    r_lo = np.full(len(uc), np.iinfo(np.int64).max)
+    c_lo = np.full(len(uc), np.iinfo(np.int64).max)
+    np.minimum.at(r_lo, k, ie)
+    np.minimum.at(c_lo, k, je)
+    a, b = (ie != r_lo[k]).astype(int), (je != c_lo[k]).astype(int)
+    weights = np.zeros((len(uc), 2, 2))
+    weights[k, a, b] = w
+    diagonal = weights[:, 0, 0] + weights[:, 1, 1] >= weights[:, 0, 1] + weights[:, 1, 0]
+    return edge[diagonal[k] == (a == b)]

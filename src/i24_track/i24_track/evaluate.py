@@ -10,7 +10,7 @@ import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
 from i24_track.detection_eval import LAX_IOU
-from i24_track.iou import intervals, pairwise_iou
+from i24_track.iou import intervals, pairwise_iou_sparse
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
 
 __all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "roadway_sequence"]
@@ -24,7 +24,7 @@ def roadway_sequence(truth: Sequence[TracksArray], tracks: Sequence[TracksArray]
                      x_range: tuple[float, float]) -> EvalSequence:
     """Pair truth and tracker frames by stamp (tracks missing at a stamp: none there)."""
     by_stamp = {t.stamp_ns: t for t in tracks}
-    gids, tids, sims = [], [], []
+    gids, tids, pairs = [], [], []
     lo, hi = x_range
     for gt in truth:
         tr = by_stamp.get(gt.stamp_ns, TracksArray(stamp_ns=gt.stamp_ns))
@@ -32,8 +32,8 @@ def roadway_sequence(truth: Sequence[TracksArray], tracks: Sequence[TracksArray]
         t = np.flatnonzero((tr.x >= lo) & (tr.x <= hi))
         gids.append(gt.ids[g].astype(np.int64))
         tids.append(tr.ids[t].astype(np.int64))
-        sims.append(pairwise_iou(_iv(gt, g), _iv(tr, t)))
-    return EvalSequence.from_raw(gids, tids, sims)
+        pairs.append(pairwise_iou_sparse(_iv(gt, g), _iv(tr, t)))
+    return EvalSequence.from_sparse(gids, tids, pairs)
 
 
 @dataclass(frozen=True)
@@ -60,12 +60,12 @@ def evaluate_tracks(seq: EvalSequence, threshold: float = LAX_IOU) -> TrackScore
     h = hota(seq).summary()
     c = clear_mot(seq, threshold)
     i = identity(seq, threshold)
-    matched_ids = {}
-    for g, t, s in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        rows, cols = np.nonzero(s >= threshold)
-        for r, k in zip(rows, cols, strict=True):
-            matched_ids.setdefault(int(g[r]), set()).add(int(t[k]))
-    ids_per_gt = np.mean([len(v) for v in matched_ids.values()]) if matched_ids else 0.0
+    pairs = [np.column_stack([g[r[s >= threshold]], t[c[s >= threshold]]])
+             for g, t, (r, c, s) in zip(seq.gt_ids, seq.tracker_ids, seq.pairs, strict=True)]
+    both = np.unique(np.concatenate(pairs or [np.zeros((0, 2), np.int64)]), axis=0)
+    # distinct tracker ids overlapping each truth vehicle (the benchmark's IDs per GT)
+    ids_per_gt = float(np.bincount(both[:, 0]).sum() / len(np.unique(both[:, 0]))) \
+        if len(both) else 0.0
     return TrackScores(h["hota"], h["det_a"], h["ass_a"], c.mota, i.idf1, c.recall,
                        c.precision, float(ids_per_gt))
 

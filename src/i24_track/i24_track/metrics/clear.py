@@ -1,11 +1,11 @@
 """CLEAR MOT (Bernardin & Stiefelhagen 2008) with the MOTChallenge conventions TrackEval uses.
 
-Per timestep, pairs with similarity >= threshold (0.5 for MOTChallenge boxes) are matched by
-the Hungarian algorithm, continuing last timestep's matches first (a bonus of 1000); an
-identity switch is a truth id matched to another tracker id than the one it was last
-matched to.  MT / ML: tracked in > 80 % / < 20 % of its timesteps.  Fragmentations are
-counted two ways: TrackEval's (times a truth track is picked up again after a gap) and
-py-motmetrics' (times a tracked truth id goes missing inside its tracked span).
+Per timestep, pairs with similarity >= threshold (0.5 for MOTChallenge boxes) are matched to
+maximize similarity, continuing last timestep's matches first (a bonus of 1000); an identity
+switch is a truth id matched to another tracker id than the one it was last matched to.
+MT / ML: tracked in > 80 % / < 20 % of its timesteps.  Fragmentations are counted two ways:
+TrackEval's (times a truth track is picked up again after a gap) and py-motmetrics' (times a
+tracked truth id goes missing inside its tracked span).  Sparse throughout.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
+from i24_track.assignment import max_weight_assignment
 from i24_track.metrics.sequence import EvalSequence
 
 __all__ = ["ClearResult", "clear_mot"]
@@ -70,23 +70,24 @@ def clear_mot(seq: EvalSequence, threshold: float = 0.5) -> ClearResult:
     gt_count, matched_count, frag_count = np.zeros(n), np.zeros(n), np.zeros(n)
     prev_id = np.full(n, np.nan)        # last tracker id each truth id was matched to
     prev_step = np.full(n, np.nan)      # tracker id matched at the previous timestep
-    matched_flags: list[list[bool]] = [[] for _ in range(n)]
-    for g, t, s in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
+    last_seen_step = np.full(n, -1)     # for py-motmetrics' fragmentations
+    missing_since_tracked = np.zeros(n, bool)
+    frag_mm = 0
+    for step, (g, t, (r, c, s)) in enumerate(zip(seq.gt_ids, seq.tracker_ids, seq.pairs,
+                                                 strict=True)):
         if len(g) == 0:
             fp += len(t)
             continue
         if len(t) == 0:  # as TrackEval: the previous-timestep matches carry over
             fn += len(g)
             gt_count[g] += 1
-            for gi in g:
-                matched_flags[gi].append(False)
+            missing_since_tracked[g[last_seen_step[g] >= 0]] = True
             continue
-        score = _CONTINUE_BONUS * (t[None] == prev_step[g[:, None]]) + s
-        score[s < threshold - _EPS] = 0
-        rows, cols = linear_sum_assignment(-score)
-        ok = score[rows, cols] > _EPS
-        rows, cols = rows[ok], cols[ok]
-        m_gt, m_tr = g[rows], t[cols]
+        ok = s >= threshold - _EPS
+        r, c, s = r[ok], c[ok], s[ok]
+        score = _CONTINUE_BONUS * (t[c] == prev_step[g[r]]) + s
+        k = max_weight_assignment(r, c, score, len(g), len(t))
+        m_gt, m_tr = g[r[k]], t[c[k]]
         before = prev_id[m_gt]
         idsw += int(np.sum(~np.isnan(before) & (m_tr != before)))
         gt_count[g] += 1
@@ -96,30 +97,19 @@ def clear_mot(seq: EvalSequence, threshold: float = 0.5) -> ClearResult:
         prev_step[:] = np.nan
         prev_step[m_gt] = m_tr
         frag_count += not_tracked_before & ~np.isnan(prev_step)
-        matched = set(m_gt.tolist())
-        for gi in g:
-            matched_flags[gi].append(gi in matched)
+        # py-motmetrics: a miss inside the tracked span, counted when tracking resumes
+        frag_mm += int(missing_since_tracked[m_gt].sum())
+        missing_since_tracked[m_gt] = False
+        last_seen_step[m_gt] = step
+        unmatched = np.setdiff1d(g, m_gt)
+        missing_since_tracked[unmatched[last_seen_step[unmatched] >= 0]] = True
         tp += len(m_gt)
         fn += len(g) - len(m_gt)
         fp += len(t) - len(m_gt)
-        motp_sum += float(s[rows, cols].sum())
+        motp_sum += float(s[k].sum())
     present = gt_count > 0
     ratio = matched_count[present] / gt_count[present]
     mt = int(np.sum(ratio > 0.8))
     pt = int(np.sum(ratio >= 0.2)) - mt
     frag = int(np.sum(frag_count[frag_count > 0] - 1))
-    return ClearResult(tp, fn, fp, idsw, mt, pt, n - mt - pt, frag,
-                       _motmetrics_fragmentations(matched_flags), motp_sum, n)
-
-
-def _motmetrics_fragmentations(flags: list[list[bool]]) -> int:
-    """Transitions tracked -> missed between each truth id's first and last tracked step."""
-    total = 0
-    for seq in flags:
-        f = np.array(seq, dtype=bool)
-        hit = np.flatnonzero(f)
-        if len(hit) == 0:
-            continue
-        span = f[hit[0]:hit[-1] + 1]
-        total += int(np.sum(span[:-1] & ~span[1:]))
-    return total
+    return ClearResult(tp, fn, fp, idsw, mt, pt, n - mt - pt, frag, frag_mm, motp_sum, n)

@@ -1,9 +1,10 @@
-"""HOTA (Luiten et al., IJCV 2021), as TrackEval computes it.
+"""HOTA (Luiten et al., IJCV 2021), as TrackEval computes it, on sparse similarities.
 
-A global alignment score between every truth and tracker id first, then per timestep a
-Hungarian match on alignment x similarity; at each alpha in 0.05 .. 0.95 a match counts if
+A global alignment score between every truth and tracker id first, then per timestep the
+matching maximizing alignment x similarity; at each alpha in 0.05 .. 0.95 a match counts if
 its similarity >= alpha.  DetA = TP / (TP + FN + FP), AssA = mean over TPs of
 TPA / (TPA + FNA + FPA), HOTA = sqrt(DetA AssA); reported as the mean over alphas.
+Pair statistics are accumulated sparse (COO sums), never as num_gt x num_tracker matrices.
 """
 
 from __future__ import annotations
@@ -11,8 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
+from scipy import sparse
 
+from i24_track.assignment import max_weight_assignment
 from i24_track.metrics.sequence import EvalSequence
 
 __all__ = ["ALPHAS", "HotaResult", "hota"]
@@ -46,56 +48,77 @@ class HotaResult:
         return out
 
 
+def _pair_sum(gi: np.ndarray, ti: np.ndarray, v: np.ndarray, shape: tuple[int, int]
+              ) -> sparse.csr_matrix:
+    return sparse.coo_matrix((v, (gi, ti)), shape=shape).tocsr()
+
+
 def hota(seq: EvalSequence) -> HotaResult:
     """HOTA and its sub-metrics of one sequence."""
     n_a = len(ALPHAS)
-    tp, fn, fp = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
-    loc = np.zeros(n_a)
+    tp, fn, fp, loc = (np.zeros(n_a) for _ in range(4))
+    shape = (seq.num_gt_ids, seq.num_tracker_ids)
+    gt_count = np.bincount(np.concatenate([*seq.gt_ids, np.zeros(0, np.int64)]),
+                           minlength=seq.num_gt_ids).astype(float)
+    tr_count = np.bincount(np.concatenate([*seq.tracker_ids, np.zeros(0, np.int64)]),
+                           minlength=seq.num_tracker_ids).astype(float)
     if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
         fn[:], fp[:] = seq.num_gt_dets, seq.num_tracker_dets
-        return _finish(tp, fn, fp, loc, [np.zeros((0, 0))] * n_a, np.zeros(0), np.zeros(0))
-    potential = np.zeros((seq.num_gt_ids, seq.num_tracker_ids))
-    gt_count = np.zeros((seq.num_gt_ids, 1))
-    tr_count = np.zeros((1, seq.num_tracker_ids))
-    for g, t, s in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        denom = s.sum(0)[None] + s.sum(1)[:, None] - s
-        sim_iou = np.zeros_like(s)
+        return _finish(tp, fn, fp, loc, [None] * n_a, gt_count, tr_count)
+    # global alignment from the per-step "IoU of similarities"
+    gi_all, ti_all, v_all = [], [], []
+    for g, t, (r, c, s) in zip(seq.gt_ids, seq.tracker_ids, seq.pairs, strict=True):
+        row_sum = np.bincount(r, weights=s, minlength=len(g))
+        col_sum = np.bincount(c, weights=s, minlength=len(t))
+        denom = row_sum[r] + col_sum[c] - s
         ok = denom > _EPS
-        sim_iou[ok] = s[ok] / denom[ok]
-        potential[g[:, None], t[None]] += sim_iou
-        gt_count[g] += 1
-        tr_count[0, t] += 1
-    alignment = potential / (gt_count + tr_count - potential)
-    matches = [np.zeros_like(potential) for _ in range(n_a)]
-    for g, t, s in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        if len(g) == 0 or len(t) == 0:
-            fn += len(g)
-            fp += len(t)
-            continue
-        score = alignment[g[:, None], t[None]] * s
-        rows, cols = linear_sum_assignment(-score)
-        for a, alpha in enumerate(ALPHAS):
-            ok = s[rows, cols] >= alpha - _EPS
-            r, c = rows[ok], cols[ok]
-            tp[a] += len(r)
-            fn[a] += len(g) - len(r)
-            fp[a] += len(t) - len(r)
-            if len(r):
-                loc[a] += s[r, c].sum()
-                matches[a][g[r], t[c]] += 1
-    return _finish(tp, fn, fp, loc, matches, gt_count, tr_count)
+        gi_all.append(g[r[ok]])
+        ti_all.append(t[c[ok]])
+        v_all.append(s[ok] / denom[ok])
+    potential = _pair_sum(np.concatenate(gi_all), np.concatenate(ti_all),
+                          np.concatenate(v_all), shape)
+    pot = potential.tocoo()
+    align = sparse.coo_matrix((pot.data / (gt_count[pot.row] + tr_count[pot.col] - pot.data),
+                               (pot.row, pot.col)), shape=shape).tocsr()
+    # Every timestep's matching at once: rows and columns offset per step, so components never
+    # span two steps (the matching of each step is independent of the others).
+    n_g = np.array([len(g) for g in seq.gt_ids])
+    n_t = np.array([len(t) for t in seq.tracker_ids])
+    g_off = np.concatenate([[0], np.cumsum(n_g)])
+    t_off = np.concatenate([[0], np.cumsum(n_t)])
+    steps = np.repeat(np.arange(seq.num_timesteps), [len(p[0]) for p in seq.pairs])
+    rows = np.concatenate([p[0] for p in seq.pairs]) + g_off[steps]
+    cols = np.concatenate([p[1] for p in seq.pairs]) + t_off[steps]
+    sims = np.concatenate([p[2] for p in seq.pairs])
+    gid_flat = np.concatenate(seq.gt_ids)
+    tid_flat = np.concatenate(seq.tracker_ids)
+    score = np.asarray(align[gid_flat[rows], tid_flat[cols]]).ravel() * sims
+    k = max_weight_assignment(rows, cols, score, int(n_g.sum()), int(n_t.sum()))
+    mg, mt, ms = gid_flat[rows[k]], tid_flat[cols[k]], sims[k]
+    n_gt, n_tr = float(n_g.sum()), float(n_t.sum())
+    counts = []
+    for a, alpha in enumerate(ALPHAS):
+        ok = ms >= alpha - _EPS
+        tp[a] = ok.sum()
+        fn[a] = n_gt - tp[a]
+        fp[a] = n_tr - tp[a]
+        loc[a] = ms[ok].sum()
+        counts.append(_pair_sum(mg[ok], mt[ok], np.ones(int(ok.sum())), shape).tocoo()
+                      if ok.any() else None)
+    return _finish(tp, fn, fp, loc, counts, gt_count, tr_count)
 
 
 def _finish(tp: np.ndarray, fn: np.ndarray, fp: np.ndarray, loc: np.ndarray,
-            matches: list[np.ndarray], gt_count: np.ndarray, tr_count: np.ndarray) -> HotaResult:
+            counts: list, gt_count: np.ndarray, tr_count: np.ndarray) -> HotaResult:
     n_a = len(tp)
     ass_a, ass_re, ass_pr = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
-    for a, m in enumerate(matches):
-        if m.size == 0:
+    for a, m in enumerate(counts):
+        if m is None or m.nnz == 0:
             continue
-        ass_a[a] = (m * (m / np.maximum(1, gt_count + tr_count - m))).sum() / max(1, tp[a])
-        ass_re[a] = (m * (m / np.maximum(1, gt_count))).sum() / max(1, tp[a])
-        ass_pr[a] = (m * (m / np.maximum(1, tr_count))).sum() / max(1, tp[a])
+        x, gc, tc = m.data, gt_count[m.row], tr_count[m.col]
+        ass_a[a] = (x * x / np.maximum(1, gc + tc - x)).sum() / max(1, tp[a])
+        ass_re[a] = (x * x / np.maximum(1, gc)).sum() / max(1, tp[a])
+        ass_pr[a] = (x * x / np.maximum(1, tc)).sum() / max(1, tp[a])
     loc_a = np.maximum(1e-10, loc) / np.maximum(1e-10, tp)
     det_re = tp / np.maximum(1, tp + fn)
     det_pr = tp / np.maximum(1, tp + fp)

@@ -1,14 +1,15 @@
 """Identity metrics (Ristani et al. 2016): IDF1, IDP, IDR from the one-to-one assignment of
 truth ids to tracker ids that maximizes the number of identity true positives (IDTP: steps
-where both are present with similarity >= threshold)."""
+where both are present with similarity >= threshold).  Sparse throughout."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
+from scipy import sparse
 
+from i24_track.assignment import max_weight_assignment
 from i24_track.metrics.sequence import EvalSequence
 
 __all__ = ["IdentityResult", "identity"]
@@ -41,14 +42,16 @@ class IdentityResult:
 
 def identity(seq: EvalSequence, threshold: float = 0.5) -> IdentityResult:
     """IDF1 and friends of one sequence."""
-    potential = np.zeros((seq.num_gt_ids, seq.num_tracker_ids))
-    for g, t, s in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        hit = s >= threshold - _EPS
-        rows, cols = np.nonzero(hit)
-        np.add.at(potential, (g[rows], t[cols]), 1)
-    if potential.size:
-        rows, cols = linear_sum_assignment(-potential)
-        idtp = int(potential[rows, cols].sum())
-    else:
-        idtp = 0
+    gi, ti = [], []
+    for g, t, (r, c, s) in zip(seq.gt_ids, seq.tracker_ids, seq.pairs, strict=True):
+        ok = s >= threshold - _EPS
+        gi.append(g[r[ok]])
+        ti.append(t[c[ok]])
+    gi_all = np.concatenate(gi) if gi else np.zeros(0, np.int64)
+    ti_all = np.concatenate(ti) if ti else np.zeros(0, np.int64)
+    counts = sparse.coo_matrix((np.ones(len(gi_all)), (gi_all, ti_all)),
+                               shape=(seq.num_gt_ids, seq.num_tracker_ids)).tocsr().tocoo()
+    k = max_weight_assignment(counts.row, counts.col, counts.data, seq.num_gt_ids,
+                              seq.num_tracker_ids)
+    idtp = int(counts.data[k].sum())
     return IdentityResult(idtp, seq.num_gt_dets - idtp, seq.num_tracker_dets - idtp)
