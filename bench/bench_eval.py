@@ -2,7 +2,8 @@
 
 Synthetic: ``--vehicles`` concurrent vehicles (4 lanes, never overlapping) on a ring road
 sampled at 10 Hz for ``--minutes``; the "tracker" output is the truth with 1 ft noise,
-3 % misses and an identity switch every 30 s per vehicle.  Prints seconds per stage and the projection to one hour.
+3 % misses and an identity switch every 30 s per vehicle.  Prints seconds per stage and
+the projection to one hour.
 Target (issue 5): one hour at 10 Hz with 500 concurrent vehicles in <= 60 s.
 
     .venv/bin/python bench/bench_eval.py [--vehicles 500] [--minutes 5]
