@@ -62,3 +62,15 @@ def test_real_calibration_site(i24_data: Path) -> None:
     site = calibration_site(cfg)
     assert site.camera_ids == ["P10C01", "P10C02"]
     assert all(c.extent for c in site.cameras)  # the real cameras see the real road
+
+
+def test_missing_sumo_gives_an_install_hint(monkeypatch: pytest.MonkeyPatch,
+                                            tmp_path: Path) -> None:
+    import sys
+
+    from i24_sim import traffic
+
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "python"))
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(ScenarioError, match="SUMO is not installed: run `make setup`"):
+        traffic.sumo_binary()

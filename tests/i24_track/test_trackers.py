@@ -165,3 +165,17 @@ def test_reorder_buffer_learns_the_camera_count() -> None:
     assert all(len(r) == 3 for r in released) and buf.late == 0
     # learned: the last stamps left without waiting for the window
     assert released[-1].stamp_ns == (LEARN_STEPS + 9) * S
+
+
+def test_median_sizes_per_track() -> None:
+    from i24_track.evaluate import median_sizes
+
+    def frame(k: int, lengths: list[float]) -> TracksArray:
+        n = len(lengths)
+        return TracksArray(stamp_ns=k, ids=list(range(n)), x=[0.0] * n, y=[20.0] * n,
+                           length=lengths, width=[6.0] * n, height=[5.0] * n, speed=[0.0] * n,
+                           direction=[1] * n, classes=[0] * n, confidences=[1.0] * n,
+                           status=[1] * n)
+
+    out = median_sizes([frame(0, [10.0, 30.0]), frame(1, [14.0, 31.0]), frame(2, [90.0])])
+    assert [f.length.tolist() for f in out] == [[14.0, 30.5], [14.0, 30.5], [14.0]]

@@ -21,7 +21,12 @@ from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import TRACKS_TOPIC
 from i24_track.batch import roadway_frames, run_tracker
-from i24_track.evaluate import evaluate_tracks, roadway_sequence, trajectory_errors
+from i24_track.evaluate import (
+    evaluate_tracks,
+    median_sizes,
+    roadway_sequence,
+    trajectory_errors,
+)
 from i24_track.plots import error_plot, time_space_plot
 from i24_track.projection import ProjectionStats
 from i24_track.trackers import TRACKER_NAMES, make_tracker
@@ -93,10 +98,14 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
     p.add_argument("--x-range", type=float, nargs=2, metavar=("LO", "HI"))
     p.add_argument("--json", type=Path)
     p.add_argument("--plots", type=Path, help="folder for time_space.png and errors.png")
+    p.add_argument("--no-median-size", action="store_true",
+                   help="keep each step's sizes (default: one median l, w, h per track)")
     args = p.parse_args(argv)
     tracks = [t for _, t in BagReader(args.tracks).arrays([TRACKS_TOPIC])]
     if not tracks:
         raise I24Error(f"{args.tracks}: no tracks on {TRACKS_TOPIC}")
+    if not args.no_median_size:
+        tracks = median_sizes(tracks)
     truth = _truth(args.truth)
     x_range = _covered(args.truth, args.x_range)
     overlap = {t.stamp_ns for t in truth} & {t.stamp_ns for t in tracks}

@@ -3,6 +3,7 @@ truth clipped to an x range, bird's-eye IoU similarity, then HOTA / CLEAR / iden
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -18,6 +19,30 @@ __all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "roadway_sequence"]
 
 def _iv(t: TracksArray, sel: np.ndarray) -> tuple[np.ndarray, ...]:
     return intervals(t.x[sel], t.y[sel], t.length[sel], t.width[sel], t.direction[sel])
+
+
+def median_sizes(frames: Sequence[TracksArray]) -> list[TracksArray]:
+    """Every track's length, width and height replaced by its median over the sequence (the
+    seed's evaluation protocol: one size per tracklet)."""
+    if not frames:
+        return []
+    ids = np.concatenate([f.ids for f in frames]).astype(np.int64)
+    uniq, inverse = np.unique(ids, return_inverse=True)
+    medians = {}
+    for name in ("length", "width", "height"):
+        values = np.concatenate([getattr(f, name) for f in frames]).astype(np.float64)
+        order = np.lexsort((values, inverse))
+        starts = np.searchsorted(inverse[order], np.arange(len(uniq)))
+        counts = np.bincount(inverse, minlength=len(uniq))
+        lo = values[order][starts + (counts - 1) // 2]
+        hi = values[order][starts + counts // 2]
+        medians[name] = 0.5 * (lo + hi)
+    out, offset = [], 0
+    for f in frames:
+        k = inverse[offset:offset + len(f)]
+        offset += len(f)
+        out.append(dataclasses.replace(f, **{name: m[k] for name, m in medians.items()}))
+    return out
 
 
 def roadway_sequence(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
