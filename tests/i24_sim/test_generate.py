@@ -24,6 +24,16 @@ def _truth(run: GenerationResult) -> dict[str, np.ndarray]:
         return {k: z[k] for k in z.files}
 
 
+def test_truth_in_state_plane_matches_roadway(small_run: GenerationResult) -> None:
+    truth = _truth(small_run)
+    cal = Calibration.load(small_run.path / "calibration")
+    rows = slice(0, None, 97)
+    rp = cal.roadway.state_to_roadway(np.column_stack([truth["state_x"][rows],
+                                                       truth["state_y"][rows]]))
+    np.testing.assert_allclose(rp.x, truth["x"][rows], atol=0.01)
+    np.testing.assert_allclose(rp.y, truth["y"][rows], atol=0.01)
+
+
 def test_outputs_exist(small_run: GenerationResult) -> None:
     manifest = json.loads((small_run.path / "manifest.json").read_text())
     assert manifest["seed"] == 5 and manifest["counts"]["frames"] == 40

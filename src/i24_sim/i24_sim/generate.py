@@ -7,7 +7,8 @@ Contents of the output folder ``OUT``:
   ``/i24/<cam>/truth/boxes_image`` (truth pixel boxes; confidences = visible fraction);
   ``/i24/homography`` (reference H/P per camera-side); ``/i24/truth/tracks`` (exact truth of
   every vehicle) and ``/i24/gps/tracks`` (the instrumented subset, with GPS artifacts);
-* ``truth.npz``: exact truth rows, the instrumented ids and every camera's true P per frame;
+* ``truth.npz``: exact truth rows (roadway x, y and state plane ``state_x``, ``state_y`` of
+  the back-bottom-centre), the instrumented ids and every camera's true P per frame;
 * ``calibration/``: the reference calibration in i24_calib's own format;
 * ``manifest.json``: scenario, seed, versions, counts.
 Same scenario and seed give identical detections and truth.
@@ -164,8 +165,10 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
                                     corners_world, stamp, seed, ci, k, counts)
     seconds["frames"] = time.perf_counter() - t0
     reference.save(out / "calibration")
+    state, _ = site.roadway.roadway_to_state(traj.x, traj.y)  # back-bottom-centre, ft
     np.savez_compressed(out / "truth.npz", **{f.name: getattr(traj, f.name)
                                               for f in dataclasses.fields(traj)},
+                        state_x=state[:, 0], state_y=state[:, 1],
                         instrumented=instrumented, camera_ids=np.array(site.camera_ids),
                         true_p=true_p, fps=scenario.fps, start_ns=start_ns)
     result = GenerationResult(out, scenario.n_frames, len(cams), counts["detections"],
