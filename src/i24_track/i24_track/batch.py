@@ -1,6 +1,6 @@
 """Offline batch tracking of a scenario bag: detections -> roadway boxes -> tracker -> tracks.
 
-The same cores the streaming nodes will use, without the middleware.
+The same cores the streaming nodes use, without the middleware.
 """
 
 from __future__ import annotations

@@ -22,6 +22,7 @@ from pathlib import Path
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.launch_file import NodeSpec, load_launch_file
+from i24_msgs_py.nodes.node_tools import stop_on_signals
 
 __all__ = ["Launcher", "main"]
 
@@ -97,20 +98,14 @@ class Launcher:
                 proc.kill()
 
     def run(self) -> int:
-        stop = {"flag": False}
-
-        def handler(signum: int, _frame: object) -> None:
-            stop["flag"] = True
-
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, handler)
+        stopped = stop_on_signals()
         try:
             for spec in self.specs:
                 self.start(spec)
             self.wait_ready()
             print(f"i24-launch: {len(self.specs)} nodes up: "
                   f"{', '.join(s.name for s in self.specs)}", flush=True)
-            while not stop["flag"]:
+            while not stopped():
                 self.check()
                 time.sleep(0.1)
         finally:
@@ -130,9 +125,7 @@ def _compose(specs: Sequence[NodeSpec]) -> int:
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # not our argv
     others = [s for s in specs if s.executable not in NODE_CLASSES]
     launcher = Launcher(others)
-    stop = {"flag": False}
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.update(flag=True))
+    stopped = stop_on_signals()
     executor = MultiThreadedExecutor()
     nodes = []
     try:
@@ -146,7 +139,7 @@ def _compose(specs: Sequence[NodeSpec]) -> int:
             launcher.start(spec)
         print(f"i24-launch --compose: {len(nodes)} nodes in-process, {len(others)} processes",
               flush=True)
-        while not stop["flag"]:
+        while not stopped():
             executor.spin_once(timeout_sec=0.05)
             launcher.check()
         for node in nodes:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -18,6 +19,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from i24_msgs_py.convert import from_msg
 from i24_msgs_py.env import configure_ros_environment
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import DIAGNOSTICS_TOPIC
@@ -95,6 +97,24 @@ class Diagnostics:
         self._pub.publish(msg)
 
 
+def stop_on_signals() -> Callable[[], bool]:
+    """Install SIGINT / SIGTERM handlers; the returned function tells whether one arrived."""
+    event = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: event.set())
+    return event.is_set
+
+
+def decode_counted(msg: Any, diag: Diagnostics) -> Any | None:
+    """``from_msg(msg)``, or None with the message counted as ``malformed`` and logged."""
+    try:
+        return from_msg(msg)
+    except I24Error as exc:
+        diag.count("malformed")
+        diag.node.get_logger().warning(f"dropped a malformed message: {exc}")
+        return None
+
+
 def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None = None,
              on_shutdown: Callable[[Node], None] | None = None) -> int:
     """Init rclpy with ``argv`` (``--ros-args`` included), build the node, spin until SIGINT or
@@ -102,13 +122,7 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
     configure_ros_environment()
     rclpy.init(args=list(sys.argv if argv is None else argv),
                signal_handler_options=SignalHandlerOptions.NO)
-    stop = {"flag": False}
-
-    def handler(signum: int, _frame: object) -> None:
-        stop["flag"] = True
-
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, handler)
+    stopped = stop_on_signals()
     try:
         node = factory()
     except I24Error as exc:
@@ -118,7 +132,7 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stop["flag"]:
+        while not stopped():
             executor.spin_once(timeout_sec=0.05)
         if on_shutdown is not None:
             on_shutdown(node)

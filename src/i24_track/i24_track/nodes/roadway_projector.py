@@ -19,8 +19,13 @@ from i24_calib.calibration import Calibration, CameraSide
 from i24_calib.homography_store import HomographyStore
 from i24_msgs.msg import Homography, ImageBoxes, RoadwayBoxes
 from i24_msgs_py.convert import from_msg, to_msg
-from i24_msgs_py.errors import I24Error
-from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
+from i24_msgs_py.nodes.node_tools import (
+    Diagnostics,
+    ParameterError,
+    declare,
+    decode_counted,
+    run_node,
+)
 from i24_msgs_py.topics import (
     HOMOGRAPHY_TOPIC,
     ROADWAY_BOXES_TOPIC,
@@ -78,11 +83,8 @@ class RoadwayProjector(Node):
 
     def on_boxes(self, msg: ImageBoxes) -> None:
         self.diag.count("messages_in")
-        try:
-            boxes = from_msg(msg)
-        except I24Error as exc:
-            self.diag.count("malformed")
-            self.get_logger().warning(f"dropped a malformed message: {exc}")
+        boxes = decode_counted(msg, self.diag)
+        if boxes is None:
             return
         cal = self._calibration(boxes.camera_id, boxes.stamp_ns)
         if cal is None:

@@ -19,9 +19,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from i24_msgs.msg import RoadwayBoxes, Tracks
 from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
-from i24_msgs_py.convert import from_msg, to_msg
-from i24_msgs_py.errors import I24Error
-from i24_msgs_py.nodes.node_tools import Diagnostics, declare, run_node
+from i24_msgs_py.convert import to_msg
+from i24_msgs_py.nodes.node_tools import Diagnostics, declare, decode_counted, run_node
 from i24_msgs_py.topics import (
     ROADWAY_BOXES_TOPIC,
     TRACK_MARKERS_TOPIC,
@@ -62,11 +61,8 @@ class TrackerNode(Node):
     def on_boxes(self, msg: RoadwayBoxes) -> None:
         self.last_arrival = time.monotonic()
         self.diag.count("messages_in")
-        try:
-            boxes = from_msg(msg)
-        except I24Error as exc:
-            self.diag.count("malformed")
-            self.get_logger().warning(f"dropped a malformed message: {exc}")
+        boxes = decode_counted(msg, self.diag)
+        if boxes is None:
             return
         late_before = self.buffer.late
         self.step(self.buffer.push(boxes))
