@@ -28,8 +28,7 @@ import numpy as np
 from i24_calib.calibration import Calibration
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.env import configure_ros_environment
-from i24_msgs_py.topics import boxes_topic, image_topic
-from i24_sim.generate import TRUTH_TOPIC
+from i24_msgs_py.topics import TRUTH_TOPIC, boxes_topic, image_topic
 from i24_track.detection_eval import MatchCounts, match_frame
 from i24_track.projection import ProjectionStats, project_image_boxes
 
@@ -62,6 +61,9 @@ def step_graph(cameras: list[str]) -> None:
     while "nodes up" not in up and graph.poll() is None:
         up = graph.stdout.readline().strip()
     print(f"[2/4] {up}")
+    from i24_msgs_py.nodes.node_tools import wait_for_subscriptions
+
+    wait_for_subscriptions(["/i24/tracks", "/i24/roadway/boxes"])  # the recorder is matched
     played = subprocess.run([str(BIN / "i24-play"), str(BAG), "--topics",
                              *[image_topic(c) for c in cameras], "--wait-for-subscribers", "30"],
                             capture_output=True, text=True)

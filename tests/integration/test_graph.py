@@ -14,6 +14,7 @@ import pytest
 
 from i24_calib.calibration import Calibration
 from i24_msgs_py.bag import BagReader
+from i24_msgs_py.nodes.node_tools import wait_for_subscriptions
 from i24_msgs_py.topics import image_topic
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
@@ -47,12 +48,17 @@ def _launch(bag: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ)
 
 
-def _wait_up(proc: subprocess.Popen[str], timeout: float = 90.0) -> None:
+RECORDED = ("/i24/tracks", "/i24/roadway/boxes")
+
+
+def _wait_up(proc: subprocess.Popen[str], timeout: float = 90.0,
+             recorded: tuple[str, ...] = RECORDED) -> None:
     deadline = time.monotonic() + timeout
     assert proc.stdout is not None
     while time.monotonic() < deadline:
         line = proc.stdout.readline()
         if "nodes up" in line:
+            assert wait_for_subscriptions(recorded)  # the recorder is matched
             return
         if proc.poll() is not None:
             raise AssertionError(f"launcher exited: {proc.stderr.read() if proc.stderr else ''}")
@@ -145,7 +151,7 @@ def test_respawn_restarts_a_dead_node(tmp_path: Path, ros_domain: int) -> None:
     graph = subprocess.Popen([str(BIN / "i24-launch"), str(launch)], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=os.environ)
     try:
-        _wait_up(graph)
+        _wait_up(graph, recorded=())
         subprocess.run(["pkill", "-KILL", "-f", "__node:=tracker_r"], check=False)
         time.sleep(3.0)
         assert graph.poll() is None  # still running: the node came back

@@ -30,6 +30,8 @@ GET_HOMOGRAPHY_SERVICE = f"{NAMESPACE}/get_homography"
 ROADWAY_BOXES_TOPIC = f"{NAMESPACE}/roadway/boxes"
 TRACKS_TOPIC = f"{NAMESPACE}/tracks"
 TRACK_MARKERS_TOPIC = f"{NAMESPACE}/tracks/markers"
+TRUTH_TOPIC = f"{NAMESPACE}/truth/tracks"    # simulated exact truth (never read by the graph)
+GPS_TOPIC = f"{NAMESPACE}/gps/tracks"        # simulated GPS of the instrumented vehicles
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
 _CAMERA = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")

@@ -42,7 +42,14 @@ from i24_msgs_py.arrays import (
 from i24_msgs_py.bag import BagWriter
 from i24_msgs_py.classes import MEAN_SIZE_FT
 from i24_msgs_py.errors import BagError
-from i24_msgs_py.topics import boxes_topic, image_topic, truth_boxes_topic
+from i24_msgs_py.topics import (
+    GPS_TOPIC,
+    HOMOGRAPHY_TOPIC,
+    TRUTH_TOPIC,
+    boxes_topic,
+    image_topic,
+    truth_boxes_topic,
+)
 from i24_sim.detector_model import simulate_detections
 from i24_sim.drift import DriftModel, reference_calibration
 from i24_sim.geometry import Site, builtin_site, calibration_site
@@ -54,8 +61,6 @@ from i24_sim.views import project_view
 
 __all__ = ["GPS_TOPIC", "TRUTH_TOPIC", "GenerationResult", "generate"]
 
-TRUTH_TOPIC = "/i24/truth/tracks"
-GPS_TOPIC = "/i24/gps/tracks"
 _NS = 1_000_000_000
 
 
@@ -145,7 +150,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     t0 = time.perf_counter()
     with BagWriter(out) as writer:
         for side in reference.sides.values():
-            writer.write("/i24/homography", start_ns, HomographyRecord(
+            writer.write(HOMOGRAPHY_TOPIC, start_ns, HomographyRecord(
                 side.camera_id, Direction(side.direction), side.h, side.p, start_ns, 0,
                 HomographySource.REFERENCE, side.valid))
         for k in tqdm(range(scenario.n_frames), desc="frames", unit="frame",

@@ -19,7 +19,7 @@ from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.topics import TRACKS_TOPIC
+from i24_msgs_py.topics import TRACKS_TOPIC, TRUTH_TOPIC
 from i24_track.batch import roadway_frames, run_tracker
 from i24_track.evaluate import (
     evaluate_tracks,
@@ -33,8 +33,6 @@ from i24_track.trackers import TRACKER_NAMES, make_tracker
 from i24_track.trajectories import to_frames
 
 __all__ = ["main_bench", "main_eval", "main_track"]
-
-TRUTH_TOPIC = "/i24/truth/tracks"
 
 
 def _truth(bag: Path) -> list[TracksArray]:

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
+from i24_track.assignment import sparse_assignment
 from i24_track.detection_eval import LAX_IOU
 from i24_track.iou import intervals, pairwise_iou_sparse
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
@@ -112,9 +113,6 @@ def trajectory_errors(truth: Sequence[TracksArray], tracks: Sequence[TracksArray
 
     Returns the means and, per truth id, the (K, 4) rows ``[t_s, dx, dy, dv]`` (for plots).
     """
-    from i24_track.assignment import sparse_assignment
-    from i24_track.iou import pairwise_iou_sparse
-
     by_stamp = {t.stamp_ns: t for t in tracks}
     lo, hi = x_range
     per_id: dict[int, list[np.ndarray]] = {}

@@ -144,3 +144,23 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def wait_for_subscriptions(topics: Sequence[str], timeout_s: float = 30.0) -> bool:
+    """Block until every topic has a subscriber and a publisher on the graph (e.g. a recorder
+    matched to a node), so that a replay started next loses nothing.  Own rclpy context."""
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    node = rclpy.create_node("i24_wait_for_subscriptions", context=context)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if all(node.count_subscribers(t) > 0 and node.count_publishers(t) > 0
+                   for t in topics):
+                time.sleep(0.5)  # graph info precedes the endpoints' own matching slightly
+                return True
+            time.sleep(0.05)
+        return False
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

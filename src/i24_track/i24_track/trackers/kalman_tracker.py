@@ -22,11 +22,33 @@ from i24_track.trackers.config import TrackerConfig
 from i24_track.trackers.gating import gated_costs
 from i24_track.trajectories import Trajectory
 
-__all__ = ["KalmanTracker"]
+__all__ = ["KalmanTracker", "fuse_boxes"]
 
 _NS = 1e9
 _EMPTY = np.zeros(0, np.int64)
 _PER_TRACK = ("track_ids", "last_seen", "stamp", "hits", "direction", "cls", "conf")
+
+
+def fuse_boxes(boxes: RoadwayBoxesArray, config: TrackerConfig,
+               dropped: dict[str, int]) -> RoadwayBoxesArray:
+    """One step's boxes of every camera, cleaned and merged: non-finite, non-positive and
+    low-confidence boxes are dropped, overlapping ones merged by state-space NMS; every drop
+    is counted by reason in ``dropped``."""
+    def drop(reason: str, n: int) -> None:
+        if n:
+            dropped[reason] = dropped.get(reason, 0) + int(n)
+
+    finite = np.isfinite(boxes.x) & np.isfinite(boxes.y) & np.isfinite(boxes.length)
+    sized = (boxes.length > 0) & (boxes.width > 0) & (boxes.height > 0)
+    confident = boxes.confidences >= config.min_confidence
+    drop("nonfinite", (~finite).sum())
+    drop("bad_size", (finite & ~sized).sum())
+    drop("low_confidence", (finite & sized & ~confident).sum())
+    boxes = boxes.select(finite & sized & confident)
+    keep = nms(boxes.x, boxes.y, boxes.length, boxes.width, boxes.direction,
+               boxes.confidences, config.nms_iou)
+    drop("merged_by_nms", len(boxes) - len(keep))
+    return boxes.select(keep)
 
 
 class KalmanTracker:
@@ -59,17 +81,7 @@ class KalmanTracker:
     # -- steps --------------------------------------------------------------------------
     def fuse(self, boxes: RoadwayBoxesArray) -> RoadwayBoxesArray:
         """Drop non-finite, non-positive or low-confidence boxes; merge cameras (NMS)."""
-        finite = np.isfinite(boxes.x) & np.isfinite(boxes.y) & np.isfinite(boxes.length)
-        sized = (boxes.length > 0) & (boxes.width > 0) & (boxes.height > 0)
-        confident = boxes.confidences >= self.config.min_confidence
-        self._drop("nonfinite", (~finite).sum())
-        self._drop("bad_size", (finite & ~sized).sum())
-        self._drop("low_confidence", (finite & sized & ~confident).sum())
-        boxes = boxes.select(finite & sized & confident)
-        keep = nms(boxes.x, boxes.y, boxes.length, boxes.width, boxes.direction,
-                   boxes.confidences, self.config.nms_iou)
-        self._drop("merged_by_nms", len(boxes) - len(keep))
-        return boxes.select(keep)
+        return fuse_boxes(boxes, self.config, self.dropped)
 
     def predict(self, stamp_ns: int) -> None:
         """Advance every track to ``stamp_ns`` (no-op for ``motion: none``)."""

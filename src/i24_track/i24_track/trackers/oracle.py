@@ -11,8 +11,8 @@ import numpy as np
 from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
 from i24_track.assignment import sparse_assignment
 from i24_track.iou import intervals, pairwise_iou_sparse
-from i24_track.nms import nms
 from i24_track.trackers.config import TrackerConfig
+from i24_track.trackers.kalman_tracker import fuse_boxes
 from i24_track.trajectories import Trajectory
 
 __all__ = ["OracleTracker"]
@@ -32,11 +32,7 @@ class OracleTracker:
 
     def update(self, boxes: RoadwayBoxesArray) -> TracksArray:
         cfg = self.config
-        ok = (np.isfinite(boxes.x) & (boxes.length > 0) & (boxes.width > 0)
-              & (boxes.confidences >= cfg.min_confidence))
-        boxes = boxes.select(ok)
-        boxes = boxes.select(nms(boxes.x, boxes.y, boxes.length, boxes.width, boxes.direction,
-                                 boxes.confidences, cfg.nms_iou))
+        boxes = fuse_boxes(boxes, cfg, self.dropped)  # the same boxes the trackers see
         gt = self._truth.get(boxes.stamp_ns, TracksArray(stamp_ns=boxes.stamp_ns))
         i, j, iou = pairwise_iou_sparse(
             intervals(boxes.x, boxes.y, boxes.length, boxes.width, boxes.direction),
