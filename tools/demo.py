@@ -63,7 +63,9 @@ def step_graph(cameras: list[str]) -> None:
     print(f"[2/4] {up}")
     from i24_msgs_py.nodes.node_tools import wait_for_subscriptions
 
-    wait_for_subscriptions(["/i24/tracks", "/i24/roadway/boxes"])  # the recorder is matched
+    # every link of the pipeline (detectors -> projector -> tracker -> recorder) is matched
+    wait_for_subscriptions([*(boxes_topic(c) for c in cameras), "/i24/roadway/boxes",
+                            "/i24/tracks"])
     played = subprocess.run([str(BIN / "i24-play"), str(BAG), "--topics",
                              *[image_topic(c) for c in cameras], "--wait-for-subscribers", "30"],
                             capture_output=True, text=True)

@@ -48,7 +48,7 @@ def _launch(bag: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ)
 
 
-RECORDED = ("/i24/tracks", "/i24/roadway/boxes")
+RECORDED = ("/i24/tracks", "/i24/roadway/boxes", *(f"/i24/{c}/boxes_image" for c in CAMERAS))
 
 
 def _wait_up(proc: subprocess.Popen[str], timeout: float = 90.0,

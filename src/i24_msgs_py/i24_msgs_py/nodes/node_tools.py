@@ -146,9 +146,12 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
     return 0
 
 
-def wait_for_subscriptions(topics: Sequence[str], timeout_s: float = 30.0) -> bool:
-    """Block until every topic has a subscriber and a publisher on the graph (e.g. a recorder
-    matched to a node), so that a replay started next loses nothing.  Own rclpy context."""
+def wait_for_subscriptions(topics: Sequence[str], timeout_s: float = 60.0,
+                           settle_s: float = 1.5) -> bool:
+    """Block until every topic has a subscriber and a publisher on the graph (every link of
+    a pipeline, recorder included), then ``settle_s`` more: the graph shows endpoints a
+    little before they have matched each other.  So a replay started next loses nothing.
+    Uses its own rclpy context."""
     context = rclpy.Context()
     rclpy.init(args=[], context=context)
     node = rclpy.create_node("i24_wait_for_subscriptions", context=context)
@@ -157,7 +160,7 @@ def wait_for_subscriptions(topics: Sequence[str], timeout_s: float = 30.0) -> bo
         while time.monotonic() < deadline:
             if all(node.count_subscribers(t) > 0 and node.count_publishers(t) > 0
                    for t in topics):
-                time.sleep(0.5)  # graph info precedes the endpoints' own matching slightly
+                time.sleep(settle_s)
                 return True
             time.sleep(0.05)
         return False
