@@ -45,7 +45,11 @@ class Recorder(Node):
         self._subs: dict[str, object] = {}
         self._skipped: set[str] = set()
         self.discover()
-        self.create_timer(discovery_period, self.discover)
+        self._discovery = self.create_timer(discovery_period, self.discover)
+
+    def stop_discovery(self) -> None:
+        """Cancel the discovery timer (before draining: its ticks are not messages)."""
+        self._discovery.cancel()
 
     def _wanted(self, topic: str) -> bool:
         if topic in self._topics:
@@ -126,7 +130,8 @@ def _record(argv: Sequence[str] | None) -> int:
         print(f"i24-record: recording into {out}", flush=True)
         while not stop["flag"] and (deadline is None or time.monotonic() < deadline):
             executor.spin_once(timeout_sec=0.05)
-        _drain(executor)
+        node.stop_discovery()
+        _drain(executor, writer)
         topics = node.recorded_topics
         node.destroy_node()
     finally:
@@ -137,14 +142,16 @@ def _record(argv: Sequence[str] | None) -> int:
     return 0
 
 
-def _drain(executor: SingleThreadedExecutor, quiet: float = 0.2) -> None:
-    """Handle what is still queued until nothing arrives for ``quiet`` seconds."""
-    last = time.monotonic()
+def _drain(executor: SingleThreadedExecutor, writer: BagWriter, quiet: float = 0.2) -> None:
+    """Write what is still queued until no message has arrived for ``quiet`` seconds.
+
+    Only messages count (``writer.count``), so a still-running publisher keeps the drain going
+    but nothing else does."""
+    last, count = time.monotonic(), writer.count
     while time.monotonic() - last < quiet:
-        before = time.monotonic()
         executor.spin_once(timeout_sec=0.02)
-        if time.monotonic() - before < 0.015:  # a callback ran instead of timing out
-            last = time.monotonic()
+        if writer.count != count:
+            last, count = time.monotonic(), writer.count
 
 
 def main(argv: Sequence[str] | None = None) -> int:
