@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "i24-homography-server = i24_calib.nodes.homography_server:main",
+            "i24-homography-estimator = i24_calib.nodes.homography_estimator:main",
             "i24-calib = i24_calib.cli:main",
         ],
     },

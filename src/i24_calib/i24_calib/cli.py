@@ -3,6 +3,8 @@
     i24-calib fit CALIB --out DIR [--ransac FT]       re-fit H and P per camera-side
     i24-calib report CALIB [--csv F] [--plot F.png]   fit quality per camera-side
     i24-calib convert CALIB IN.csv OUT.csv --from S --to S [--side NAME] [--boxes]
+    i24-calib reestimate BAG --method reference|sift|static|dynamic|online --out SERIES
+    i24-calib drift-report BAG --series NAME=SERIES ... --out DIR
 
 Systems for ``convert``: ``image`` (px; needs --side), ``state`` (EPSG:2274 ft),
 ``roadway`` (ft), ``lonlat`` (WGS84 degrees).  Point CSVs have columns ``x,y`` (``z`` too for
@@ -24,6 +26,7 @@ import numpy as np
 from i24_calib.calibration import Calibration
 from i24_calib.geodesy import lonlat_to_state, state_to_lonlat
 from i24_calib.homography import apply_homography, in_front, project_to_image
+from i24_calib.reestimate import commands as reestimate_commands
 from i24_calib.refit import refit_calibration
 from i24_calib.validity import Invalid, describe
 from i24_msgs_py.arrays import CORNER_NAMES
@@ -59,6 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     conv.add_argument("--to", dest="dst", choices=SYSTEMS, required=True)
     conv.add_argument("--side", help="camera-side, e.g. P10C01_EB (for image)")
     conv.add_argument("--boxes", action="store_true", help="rows are boxes, not points")
+    reestimate_commands.add_parsers(sub)
     return p
 
 
@@ -239,7 +243,9 @@ def _convert_boxes(cal: Calibration, args: argparse.Namespace) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
-    return {"fit": _cmd_fit, "report": _cmd_report, "convert": _cmd_convert}[args.command](args)
+    return {"fit": _cmd_fit, "report": _cmd_report, "convert": _cmd_convert,
+            "reestimate": reestimate_commands.cmd_reestimate,
+            "drift-report": reestimate_commands.cmd_drift_report}[args.command](args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -45,8 +45,9 @@ def simulate_detections(view: CameraView, classes: np.ndarray, cfg: DetectionCon
                    + 0.05 * rng.standard_normal(len(cls)), 0.05, 1.0)
     dup = rng.random(len(cls)) < cfg.duplicate_rate
     dup_corners = corners[dup] + rng.standard_normal((dup.sum(), 8, 2)) * 3 * cfg.corner_noise_px
-    n_fp = rng.poisson(cfg.false_positives_per_frame)
-    fp_corners = _false_positives(view, n_fp, rng, image_size)
+    fp_corners = _false_positives(view, rng.poisson(cfg.false_positives_per_frame), rng,
+                                  image_size)
+    n_fp = len(fp_corners)  # none where the view is empty: nothing to shape them on
     out_corners = np.concatenate([corners, dup_corners, fp_corners])
     out_cls = np.concatenate([cls, cls[dup], rng.integers(0, NUM_CLASSES, n_fp)])
     out_conf = np.concatenate([conf, conf[dup] * 0.6, rng.uniform(0.05, 0.4, n_fp)])

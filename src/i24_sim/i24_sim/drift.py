@@ -21,7 +21,7 @@ from i24_calib.refit import rebuild_p
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.scenario import DriftConfig
 
-__all__ = ["DriftModel", "PoleSway", "reference_calibration"]
+__all__ = ["DriftModel", "PoleSway", "ReferenceSide", "reference_calibration"]
 
 _N_HARMONICS = 3
 
@@ -43,6 +43,22 @@ class PoleSway:
         """(3,) rotation vector (rad) at ``t`` s after the start."""
         wave = np.sin(self.omegas * t + self.phases) - np.sin(self.phases)  # 0 at t = 0
         return self.rate * t + (self.amps * wave[:, None]).sum(axis=0)
+
+
+@dataclass(frozen=True)
+class ReferenceSide:
+    """A camera-side's reference calibration and the labels it was fitted to.
+
+    Attributes:
+        h: (3, 3) image px -> state plane ft.  p: (3, 4).
+        image_pts: (N, 2) px, the annotator's clicks on the lane-dash corners at t = 0.
+        state_pts: (N, 2) state plane ft of those corners.
+    """
+
+    h: np.ndarray
+    p: np.ndarray
+    image_pts: np.ndarray
+    state_pts: np.ndarray
 
 
 def _unit(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -89,8 +105,11 @@ def _marking_points(site: Site, cam: SimCamera, direction: int) -> np.ndarray:
 
 
 def reference_calibration(site: Site, drift: DriftModel, noise_px: float,
-                          seed: int) -> dict[tuple[str, int], tuple[np.ndarray, np.ndarray]]:
-    """``{(camera_id, direction): (H, P)}`` fitted to noisy lane-marking clicks on P(0)."""
+                          seed: int) -> dict[tuple[str, int], ReferenceSide]:
+    """``{(camera_id, direction): ReferenceSide}`` fitted to noisy lane-marking clicks on P(0).
+
+    The clicks and their state plane corners are kept: they are the labels that homography
+    re-estimation rediscovers later (App. 2.2)."""
     rng = np.random.default_rng([seed, 7])
     out = {}
     for cam in site.cameras:
@@ -104,6 +123,7 @@ def reference_calibration(site: Site, drift: DriftModel, noise_px: float,
             clicks = pix[keep] + noise_px * rng.standard_normal(pix[keep].shape)
             fit = fit_homography(clicks, ground[keep])
             heights = np.linspace(3.0, 15.0, keep.sum())
-            out[(cam.camera_id, direction)] = (fit.h, rebuild_p(fit.h_inv, true0.p,
-                                                                ground[keep], heights))
+            out[(cam.camera_id, direction)] = ReferenceSide(
+                fit.h, rebuild_p(fit.h_inv, true0.p, ground[keep], heights), clicks,
+                ground[keep])
     return out

@@ -99,8 +99,8 @@ def _reference(site: Site, scenario: Scenario, drift: DriftModel, seed: int) -> 
     for cam in site.cameras:
         for d, ext in cam.extent.items():
             if (cam.camera_id, d) in ref:
-                h, p = ref[(cam.camera_id, d)]
-                side = CameraSide(cam.camera_id, d, h, p, ext)
+                r = ref[(cam.camera_id, d)]
+                side = CameraSide(cam.camera_id, d, r.h, r.p, ext, r.image_pts, r.state_pts)
                 if side.name in scenario.artifacts.undefined_sides:  # App. 8
                     side = CameraSide(cam.camera_id, d, np.full((3, 3), np.nan),
                                       np.full((3, 4), np.nan), ext)
@@ -203,7 +203,7 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
         confidences=view.visible))
     counts["detections"] += len(det_cls)
     counts["truth"] += len(classes)
-    if textures:
+    if textures and k % scenario.render.every_n_frames == 0:
         frame = render_frame(textures[cam.camera_id], camera, view.drawn_corners,
                              traj.cls[rows][view.drawn], scenario.render, rng,
                              k / scenario.fps, phase=ci)

@@ -133,8 +133,11 @@ class RenderConfig:
     blur: bool = False
     illumination: float = 0.0          # relative amplitude of slow brightness changes
     illumination_period_s: float = 40.0
+    every_n_frames: int = 1            # frames only every n-th step (backgrounds need 1-2 fps)
 
     def validate(self) -> None:
+        if self.every_n_frames < 1:
+            raise ScenarioError(f"render.every_n_frames: must be >= 1, got {self.every_n_frames}")
         if not 1 <= self.jpeg_quality <= 100:
             raise ScenarioError(f"render.jpeg_quality: must be in [1, 100], got "
                                 f"{self.jpeg_quality}")

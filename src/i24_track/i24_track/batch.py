@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from i24_calib.calibration import Calibration
-from i24_msgs_py.arrays import RoadwayBoxesArray
+from i24_calib.homography_store import HomographyStore
+from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource, RoadwayBoxesArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import boxes_topic
-from i24_track.projection import ProjectionStats, project_image_boxes
+from i24_track.projection import ProjectionStats, TimedCalibration, project_image_boxes
 from i24_track.trackers import KalmanTracker, OracleTracker
 from i24_track.trajectories import Trajectory
 
@@ -34,12 +35,28 @@ def merge_boxes(parts: Sequence[RoadwayBoxesArray], stamp_ns: int) -> RoadwayBox
 
 
 def roadway_frames(bag: str | Path, calibration: Calibration,
-                   stats: ProjectionStats | None = None) -> list[RoadwayBoxesArray]:
-    """Every camera's detections of a bag projected and merged per stamp, in stamp order."""
+                   stats: ProjectionStats | None = None,
+                   homographies: Iterable[HomographyRecord] = ()) -> list[RoadwayBoxesArray]:
+    """Every camera's detections of a bag projected and merged per stamp, in stamp order.
+
+    ``homographies``: time-indexed records (e.g. a re-estimated series) used where they
+    cover a stamp, the calibration's own H / P elsewhere (the homography service's rule)."""
+    store = HomographyStore()
+    store.add(HomographyRecord(s.camera_id, Direction(s.direction), s.h, s.p, 0, 0,
+                               HomographySource.REFERENCE, s.valid)
+              for s in calibration.sides.values())
+    store.add(homographies)
+    timed = TimedCalibration(calibration, store)
     per_stamp: dict[int, list[RoadwayBoxesArray]] = defaultdict(list)
     topics = [boxes_topic(c) for c in calibration.camera_ids]
     for _, boxes in BagReader(bag).arrays(topics):
-        per_stamp[boxes.stamp_ns].append(project_image_boxes(boxes, calibration, stats))
+        cal = timed.at(boxes.camera_id, boxes.stamp_ns)
+        if cal is None:
+            if stats is not None:
+                stats.boxes_in += len(boxes)
+                stats.drop("no_homography", len(boxes))
+            continue
+        per_stamp[boxes.stamp_ns].append(project_image_boxes(boxes, cal, stats))
     return [merge_boxes(per_stamp[s], s) for s in sorted(per_stamp)]
 
 

@@ -1,6 +1,6 @@
 """Command lines of i24_track.
 
-    i24-track BAG --tracker NAME --out TRACKS [--calibration DIR]
+    i24-track BAG --tracker NAME --out TRACKS [--calibration DIR] [--homographies SERIES]
     i24-eval TRACKS --truth BAG [--x-range LO HI] [--json FILE] [--plots DIR]
     i24-bench-trackers BAG --out DIR [--trackers NAME ...]
 """
@@ -19,7 +19,7 @@ from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.topics import TRACKS_TOPIC, TRUTH_TOPIC
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
 from i24_track.batch import roadway_frames, run_tracker
 from i24_track.evaluate import (
     evaluate_tracks,
@@ -52,11 +52,13 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
     return 0.0, 23_000.0  # the seed's evaluation range
 
 
-def _track(bag: Path, name: str, calibration: Path | None
+def _track(bag: Path, name: str, calibration: Path | None, homographies: Sequence[Path] = ()
            ) -> tuple[list[TracksArray], float, int, ProjectionStats]:
     cal = Calibration.load(calibration or bag / "calibration")
     stats = ProjectionStats()
-    frames = roadway_frames(bag, cal, stats)
+    records = [r for path in homographies
+               for _, r in BagReader(path).arrays([HOMOGRAPHY_TOPIC])]
+    frames = roadway_frames(bag, cal, stats, records)
     truth = _truth(bag) if name == "oracle" else None
     t0 = time.perf_counter()
     trajectories = run_tracker(make_tracker(name, truth=truth), frames)
@@ -78,8 +80,12 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
     p.add_argument("--tracker", default="bytetrack_l2", choices=TRACKER_NAMES)
     p.add_argument("--out", type=Path, required=True, help="tracks bag to create")
     p.add_argument("--calibration", type=Path, help="default: BAG/calibration")
+    p.add_argument("--homographies", type=Path, action="append", default=[], metavar="SERIES",
+                   help="homography series bag (i24-calib reestimate), used where it covers a "
+                        "stamp (repeatable)")
     args = p.parse_args(argv)
-    tracks, seconds, n_boxes, stats = _track(args.bag, args.tracker, args.calibration)
+    tracks, seconds, n_boxes, stats = _track(args.bag, args.tracker, args.calibration,
+                                             args.homographies)
     _write_tracks(args.out, tracks)
     ids = {int(i) for t in tracks for i in t.ids}
     print(f"i24-track: {args.tracker}: {n_boxes} boxes ({stats.dropped or 'none'} dropped in "

@@ -12,11 +12,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from i24_calib.calibration import Calibration
+from i24_calib.calibration import Calibration, CameraSide
+from i24_calib.homography_store import HomographyStore
 from i24_calib.validity import Invalid
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
 
-__all__ = ["ProjectionStats", "project_image_boxes"]
+__all__ = ["ProjectionStats", "TimedCalibration", "project_image_boxes"]
 
 _EXTENT_MARGIN_FT = 20.0
 
@@ -73,3 +74,36 @@ def project_image_boxes(boxes: ImageBoxesArray, calibration: Calibration,
         confidences=boxes.confidences[keep],
         camera_ids=np.full(int(keep.sum()), boxes.camera_id, dtype=object),
         **{name: v[keep] for name, v in cols.items()})
+
+
+class TimedCalibration:
+    """A base calibration (roadway system, fields of view) whose homographies come from a
+    :class:`HomographyStore` at each stamp (dynamic -> online -> static -> sift -> reference).
+    Views are cached per camera and record, so a series with 10 s bins costs one
+    :class:`Calibration` per camera and bin."""
+
+    def __init__(self, base: Calibration, store: HomographyStore) -> None:
+        self.base = base
+        self.store = store
+        self._views: dict[tuple[str, int, int], Calibration] = {}
+
+    def changed(self) -> None:
+        """Call after adding records to the store (drops the cached views)."""
+        self._views.clear()
+
+    def at(self, camera_id: str, stamp_ns: int) -> Calibration | None:
+        """``camera_id``'s sides valid at ``stamp_ns`` (None: no side has a homography)."""
+        found = {d: self.store.lookup(camera_id, d, stamp_ns).record for d in (1, -1)}
+        key = (camera_id, id(found[1]), id(found[-1]))
+        if key not in self._views:
+            sides = {}
+            for d, rec in found.items():
+                if rec is None:
+                    continue
+                base = self.base.sides.get(f"{camera_id}_{'EB' if d > 0 else 'WB'}")
+                side = CameraSide(camera_id, d, rec.h, rec.p, base.extent if base else None)
+                sides[side.name] = side
+            if not sides:
+                return None
+            self._views[key] = Calibration(self.base.roadway, sides, self.base.class_sizes)
+        return self._views[key]

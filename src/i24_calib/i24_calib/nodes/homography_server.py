@@ -4,6 +4,8 @@ Loads the reference calibration (a calibration folder) and any homography series
 (``series``: bags with ``Homography`` messages, e.g. from ``i24-calib reestimate``), answers
 ``/i24/get_homography`` with the fallback order dynamic -> online -> static -> sift ->
 reference, and publishes every record latched (transient local) on ``/i24/homography``.
+Records other nodes publish there (``i24-homography-estimator``'s ``ONLINE`` updates) join
+the store, so the service answers with them too.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from i24_msgs.msg import Homography
 from i24_msgs.srv import GetHomography
 from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource
 from i24_msgs_py.bag import BagReader
-from i24_msgs_py.convert import stamp_to_ns, to_msg
+from i24_msgs_py.convert import from_msg, stamp_to_ns, to_msg
 from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
 from i24_msgs_py.topics import GET_HOMOGRAPHY_SERVICE, HOMOGRAPHY_TOPIC, QosKind, qos_profile
 
@@ -46,8 +48,15 @@ class HomographyServer(Node):
                                          qos_profile(QosKind.LATCHED))
         for rec in self.store.records():
             self.pub.publish(to_msg(rec))
+        self.create_subscription(Homography, HOMOGRAPHY_TOPIC, self.on_homography,
+                                 qos_profile(QosKind.LATCHED))
         self.create_service(GetHomography, GET_HOMOGRAPHY_SERVICE, self.on_request)
         self.get_logger().info(f"serving {len(self.store.sides)} camera-sides")
+
+    def on_homography(self, msg: Homography) -> None:
+        """A record from the topic (ours echoed back, or another node's update)."""
+        self.store.add([from_msg(msg)])
+        self.diag.count("records_in")
 
     def on_request(self, request: GetHomography.Request,
                    response: GetHomography.Response) -> GetHomography.Response:

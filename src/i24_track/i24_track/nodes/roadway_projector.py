@@ -15,7 +15,7 @@ from typing import Any
 
 from rclpy.node import Node
 
-from i24_calib.calibration import Calibration, CameraSide
+from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
 from i24_msgs.msg import Homography, ImageBoxes, RoadwayBoxes
 from i24_msgs_py.convert import from_msg, to_msg
@@ -33,7 +33,7 @@ from i24_msgs_py.topics import (
     boxes_topic,
     qos_profile,
 )
-from i24_track.projection import ProjectionStats, project_image_boxes
+from i24_track.projection import ProjectionStats, TimedCalibration, project_image_boxes
 
 __all__ = ["RoadwayProjector", "main"]
 
@@ -49,7 +49,7 @@ class RoadwayProjector(Node):
         self.base = Calibration.load(folder)
         self.cameras = [c for c in cameras if c] or self.base.camera_ids
         self.store = HomographyStore()
-        self._views: dict[tuple[str, int, int], Calibration] = {}
+        self.timed = TimedCalibration(self.base, self.store)
         self.diag = Diagnostics(self)
         self.stats = ProjectionStats()
         self.pub = self.create_publisher(RoadwayBoxes, ROADWAY_BOXES_TOPIC,
@@ -62,31 +62,15 @@ class RoadwayProjector(Node):
 
     def on_homography(self, msg: Homography) -> None:
         self.store.add([from_msg(msg)])
-        self._views.clear()
+        self.timed.changed()
         self.diag.count("homographies_in")
-
-    def _calibration(self, camera_id: str, stamp_ns: int) -> Calibration | None:
-        found = {d: self.store.lookup(camera_id, d, stamp_ns).record for d in (1, -1)}
-        key = (camera_id, id(found[1]), id(found[-1]))
-        if key not in self._views:
-            sides = {}
-            for d, rec in found.items():
-                if rec is None:
-                    continue
-                base = self.base.sides.get(f"{camera_id}_{'EB' if d > 0 else 'WB'}")
-                side = CameraSide(camera_id, d, rec.h, rec.p, base.extent if base else None)
-                sides[side.name] = side
-            if not sides:
-                return None
-            self._views[key] = Calibration(self.base.roadway, sides, self.base.class_sizes)
-        return self._views[key]
 
     def on_boxes(self, msg: ImageBoxes) -> None:
         self.diag.count("messages_in")
         boxes = decode_counted(msg, self.diag)
         if boxes is None:
             return
-        cal = self._calibration(boxes.camera_id, boxes.stamp_ns)
+        cal = self.timed.at(boxes.camera_id, boxes.stamp_ns)
         if cal is None:
             self.diag.count("dropped_no_homography", len(boxes))
             return
