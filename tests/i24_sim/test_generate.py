@@ -90,7 +90,7 @@ def test_reference_error_follows_the_drift(small_run: GenerationResult,
     site = builtin_site(scenario.road)
     drift = DriftModel(site, scenario.drift, 0)
     h_ref = reference_calibration(site, drift, scenario.drift.reference_noise_px, 0)[
-        ("P01C03", 1)][0]
+        ("P01C03", 1)].h
     lo, hi, _, _ = site.cameras[2].extent[1]
     ground, _ = site.roadway.roadway_to_state(np.linspace(lo, hi, 40), np.full(40, 30.0))
     xyz = np.column_stack([ground, np.zeros(40)])
@@ -202,3 +202,26 @@ def test_existing_output_refused(small_scenario: Scenario, small_run: Generation
 
     with pytest.raises(BagError, match="exists already"):
         generate(small_scenario, 5, small_run.path, progress=False)
+
+
+def test_reference_calibration_keeps_the_clicked_labels(small_run: GenerationResult) -> None:
+    """The annotator's lane-dash clicks and their state plane corners are the labels that
+    re-estimation rediscovers; the reference H fits them to about the click noise."""
+    cal = Calibration.load(small_run.path / "calibration")
+    for side in cal.sides.values():
+        assert side.image_pts is not None and len(side.image_pts) >= 12
+        err = np.linalg.norm(apply_homography(side.h, side.image_pts)[0] - side.state_pts,
+                             axis=1)
+        assert np.median(err) < 1.0
+
+
+def test_frames_every_n_steps(small_scenario: Scenario, tmp_path) -> None:
+    import dataclasses
+
+    scenario = dataclasses.replace(small_scenario, duration_s=1.0, render=dataclasses.replace(
+        small_scenario.render, every_n_frames=4))
+    generate(scenario, 5, tmp_path / "b", progress=False)
+    reader = BagReader(tmp_path / "b")
+    frames = [m for m in reader.messages(["/i24/P01C01/image/compressed"])]
+    boxes = [m for m in reader.messages(["/i24/P01C01/boxes_image"])]
+    assert (len(frames), len(boxes)) == (3, 10)  # steps 0, 4, 8 of 10

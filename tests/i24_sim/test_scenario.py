@@ -74,3 +74,10 @@ def test_missing_sumo_gives_an_install_hint(monkeypatch: pytest.MonkeyPatch,
     monkeypatch.setenv("PATH", str(tmp_path))
     with pytest.raises(ScenarioError, match="SUMO is not installed: run `make setup`"):
         traffic.sumo_binary()
+
+
+def test_every_n_frames_must_be_positive() -> None:
+    from i24_sim.scenario import ScenarioError, load_scenario
+
+    with pytest.raises(ScenarioError, match="render.every_n_frames"):
+        load_scenario(render={"every_n_frames": 0})

@@ -29,10 +29,12 @@ def test_reestimate_then_drift_report(drift_run: DriftRun, tmp_path: Path) -> No
     r = _run("reestimate", str(drift_run.bag), "--method", "dynamic", "--out", str(out),
              "--side", "P02C01_EB", "--stats", str(stats), "--quiet")
     assert r.returncode == 0, r.stderr
-    assert "records for 1 camera-sides from 5 of 5 instants" in r.stdout
+    side_stats = json.loads(stats.read_text())["P02C01_EB"]
+    n = side_stats["instants"]
+    assert n == side_stats["backgrounds"] >= 5  # 150 s, a background every 30 s
     recs = read_series(out)
-    assert len(recs) == 15 and {x.source for x in recs} == {HomographySource.DYNAMIC}
-    assert json.loads(stats.read_text())["P02C01_EB"]["instants"] == 5
+    assert f"{len(recs)} records for 1 camera-sides from {n} of {n} instants" in r.stdout
+    assert len(recs) >= 15 and {x.source for x in recs} == {HomographySource.DYNAMIC}
     report = tmp_path / "report"
     r = _run("drift-report", str(drift_run.bag), "--series", f"dynamic={out}", "--out",
              str(report))

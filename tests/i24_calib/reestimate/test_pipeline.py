@@ -43,7 +43,7 @@ def test_rediscovery_finds_the_labeled_corners(drift_run: DriftRun) -> None:
 def test_instants_beat_the_drifted_reference(drift_run: DriftRun) -> None:
     side = drift_run.calibration.sides[SIDE]
     est = estimate_side(side, drift_run.backgrounds["P02C01"], ReestimationConfig())
-    assert len(est.instants) == est.tried == 5 and not est.rejected
+    assert len(est.instants) == est.tried >= 5 and not est.rejected
     truth = TrueCameras.load(drift_run.bag)
     region = region_points(side, drift_run.calibration.roadway)
     last = est.instants[-1]

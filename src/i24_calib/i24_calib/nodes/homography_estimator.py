@@ -23,6 +23,7 @@ from i24_calib.reestimate.online import OnlineCameraEstimator
 from i24_calib.reestimate.pipeline import ReestimationConfig
 from i24_calib.reestimate.smoothing import SmoothingConfig
 from i24_msgs.msg import Homography
+from i24_msgs_py.arrays import HomographyRecord
 from i24_msgs_py.convert import stamp_to_ns, to_msg
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
@@ -92,16 +93,24 @@ class HomographyEstimator(Node):
         if frame is None:
             self.diag.count("frames_corrupt")
             return
-        recs = est.add_frame(stamp_to_ns(msg.header.stamp), frame)
+        self._publish(est, est.add_frame(stamp_to_ns(msg.header.stamp), frame))
+
+    def _publish(self, est: OnlineCameraEstimator, recs: list[HomographyRecord]) -> None:
         for rec in recs:
             self.pub.publish(to_msg(rec))
         self.diag.count("records_out", len(recs))
         for key, n in est.counts.items():
             self.diag.counts[f"{est.camera_id}_{key}"] = n
 
+    def flush(self) -> None:
+        """On shutdown: the windows still open become backgrounds too (nothing is lost)."""
+        for est in self.estimators.values():
+            self._publish(est, est.flush())
+
 
 def main(argv: Sequence[str] | None = None) -> int:
-    return run_node("i24-homography-estimator", HomographyEstimator, argv)
+    return run_node("i24-homography-estimator", HomographyEstimator, argv,
+                    on_shutdown=HomographyEstimator.flush)
 
 
 if __name__ == "__main__":

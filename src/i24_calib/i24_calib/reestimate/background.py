@@ -75,7 +75,9 @@ class Background:
 @dataclass
 class BackgroundAccumulator:
     """Streaming averages for one camera: :meth:`add` frames in stamp order, get the windows
-    that closed.  Windows start at the first frame's stamp and every ``step`` after."""
+    that closed.  Windows start at multiples of ``step`` since the epoch, so every camera's
+    windows line up and a lost first frame shifts nothing; a window holding fewer than
+    ``min_frames`` frames (the first may start before the data) is dropped and counted."""
 
     camera_id: str
     config: BackgroundConfig = field(default_factory=BackgroundConfig)
@@ -91,7 +93,7 @@ class BackgroundAccumulator:
             self.skipped["out_of_order"] += 1
             return []
         if self._origin is None:
-            self._origin = stamp_ns
+            self._origin = stamp_ns - stamp_ns % self.config.step_ns
         shape = next(iter(self._sums.values()))[0].shape if self._sums else frame.shape
         if frame.shape != shape or frame.ndim != 3:
             self.skipped["wrong_size"] += 1

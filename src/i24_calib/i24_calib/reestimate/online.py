@@ -53,6 +53,13 @@ class OnlineCameraEstimator:
             out.extend(self.add_background(bg))
         return out
 
+    def flush(self) -> list[HomographyRecord]:
+        """Records of the windows still open (at the end of the stream)."""
+        out: list[HomographyRecord] = []
+        for bg in self.accumulator.flush():
+            out.extend(self.add_background(bg))
+        return out
+
     def add_background(self, bg: Background) -> list[HomographyRecord]:
         self.counts["backgrounds"] += 1
         out: list[HomographyRecord] = []
