@@ -14,6 +14,7 @@ seconds per stage.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import time
 from pathlib import Path
@@ -65,7 +66,7 @@ def main() -> None:
     print((args.out / "summary.md").read_text())
     order = [summary[m]["mean_ft"] for m in ("reference", "sift", "static", "dynamic")]
     print(f"seed's order reference > sift > static > dynamic: "
-          f"{all(a > b for a, b in zip(order, order[1:], strict=False))}")
+          f"{all(a > b for a, b in itertools.pairwise(order))}")
     print(f"online / dynamic: {summary['online']['mean_ft'] / summary['dynamic']['mean_ft']:.2f}"
           f" (target <= 1.5); online instants: {instants}")
     results = {"drift": summary, "seconds": times}

@@ -9,6 +9,7 @@ launch:
   - arg: {name: bag, default: bags/default}
   - arg: {name: out, default: out/graph_tracks}
   - arg: {name: tracker, default: bytetrack_l2}
+  - arg: {name: detector_mode, default: replay}   # model: the shipped RetinaNet on the frames
   - arg: {name: camera, default: [P01C01, P01C02, P01C03, P02C01, P02C02, P02C03,
                                   P03C01, P03C02, P03C03, P04C01, P04C02, P04C03]}
   - node:
@@ -22,7 +23,7 @@ launch:
       for_each: camera
       param:
         - {name: camera_id, value: $(var camera)}
-        - {name: mode, value: replay}
+        - {name: mode, value: $(var detector_mode)}
         - {name: detections_bag, value: $(var bag)}
   - node:
       exec: i24-roadway-projector

@@ -29,7 +29,7 @@ from i24_calib.calibration import Calibration
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.env import configure_ros_environment
 from i24_msgs_py.topics import TRUTH_TOPIC, boxes_topic, image_topic
-from i24_track.detection_eval import MatchCounts, match_frame
+from i24_track.detection_eval import MatchCounts, evaluate_detections
 from i24_track.projection import ProjectionStats, project_image_boxes
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,22 +91,17 @@ def step_graph(cameras: list[str]) -> None:
 
 def step_evaluate(cal: Calibration) -> None:
     truth = {t.stamp_ns: t for _, t in BagReader(BAG).arrays([TRUTH_TOPIC])}
-    per_side: dict[str, MatchCounts] = {}
     stats = ProjectionStats()
     points = []
-    for topic, boxes in BagReader(BAG).arrays([boxes_topic(c) for c in cal.camera_ids]):
-        road = project_image_boxes(boxes, cal, stats)
-        gt = truth[boxes.stamp_ns]
-        points.append(np.column_stack([np.full(len(road), boxes.stamp_ns / 1e9), road.x,
-                                       road.direction]))
-        for d in (1, -1):
-            side = cal.sides.get(f"{boxes.camera_id}_{'EB' if d > 0 else 'WB'}")
-            if side is None or side.extent is None:
-                continue
-            x0, x1 = side.extent[:2]
-            mask = (gt.direction == d) & (gt.x >= x0) & (gt.x <= x1)
-            counts = match_frame(road.select(road.direction == d), gt, mask)
-            per_side.setdefault(side.name, MatchCounts()).add(counts)
+
+    def frames():
+        for _, boxes in BagReader(BAG).arrays([boxes_topic(c) for c in cal.camera_ids]):
+            road = project_image_boxes(boxes, cal)
+            points.append(np.column_stack([np.full(len(road), boxes.stamp_ns / 1e9), road.x,
+                                           road.direction]))
+            yield boxes
+
+    per_side = evaluate_detections(frames(), truth, cal, stats)
     total = MatchCounts()
     print(f"[3/4] simulated detections projected to roadway coordinates with the reference "
           f"calibration ({stats.boxes_in} boxes in, {stats.boxes_out} out, dropped: "

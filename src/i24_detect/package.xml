@@ -9,7 +9,11 @@
 
   <exec_depend>i24_msgs_py</exec_depend>
   <exec_depend>i24_calib</exec_depend>
+  <exec_depend>i24_track</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

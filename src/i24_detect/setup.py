@@ -13,6 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
     ],
+    package_data={package_name: ["models/*.pt"]},
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="i24 team",
@@ -22,6 +23,8 @@ setup(
     entry_points={
         "console_scripts": [
             "i24-detector = i24_detect.nodes.detector_node:main",
+            "i24-train = i24_detect.train:main",
+            "i24-eval-detector = i24_detect.evaluate:main",
         ],
     },
 )

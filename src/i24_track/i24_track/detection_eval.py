@@ -7,15 +7,18 @@ a pair counting if IoU >= the threshold (the benchmark's 0.1).
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
+from i24_calib.calibration import Calibration
+from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray, TracksArray
 from i24_track.iou import intervals, pairwise_iou
+from i24_track.projection import ProjectionStats, project_image_boxes
 
-__all__ = ["LAX_IOU", "MatchCounts", "match_frame"]
+__all__ = ["LAX_IOU", "MatchCounts", "evaluate_detections", "match_frame"]
 
 LAX_IOU = 0.1
 
@@ -77,3 +80,25 @@ def match_frame(dets: RoadwayBoxesArray, truth: TracksArray, truth_mask: np.ndar
     counts.x_err_sum = float(np.abs(dets.x[rows] - truth.x[gt[cols]]).sum())
     counts.y_err_sum = float(np.abs(dets.y[rows] - truth.y[gt[cols]]).sum())
     return counts
+
+
+def evaluate_detections(frames: Iterable[ImageBoxesArray], truth: Mapping[int, TracksArray],
+                        calibration: Calibration, stats: ProjectionStats | None = None,
+                        threshold: float = LAX_IOU) -> dict[str, MatchCounts]:
+    """Per camera-side matches of image detections, projected with ``calibration``, against
+    the truth of their stamp (every vehicle whose x lies in the side's extent)."""
+    per_side: dict[str, MatchCounts] = {}
+    for boxes in frames:
+        gt = truth.get(boxes.stamp_ns)
+        if gt is None:
+            continue
+        road = project_image_boxes(boxes, calibration, stats)
+        for d in (1, -1):
+            side = calibration.sides.get(f"{boxes.camera_id}_{'EB' if d > 0 else 'WB'}")
+            if side is None or side.extent is None:
+                continue
+            x0, x1 = side.extent[:2]
+            mask = (gt.direction == d) & (gt.x >= x0) & (gt.x <= x1)
+            counts = match_frame(road.select(road.direction == d), gt, mask, threshold)
+            per_side.setdefault(side.name, MatchCounts()).add(counts)
+    return per_side
