@@ -22,7 +22,7 @@ from pathlib import Path
 from i24_calib.calibration import Calibration
 from i24_calib.reestimate.metrics import TrueCameras
 from i24_calib.reestimate.pipeline import METHODS, ReestimationConfig, reestimate
-from i24_calib.reestimate.report import drift_curves, write_report
+from i24_calib.reestimate.report import drift_curves, subdrifts, write_report
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import TRUTH_TOPIC
 from i24_sim.generate import generate
@@ -69,7 +69,10 @@ def main() -> None:
           f"{all(a > b for a, b in itertools.pairwise(order))}")
     print(f"online / dynamic: {summary['online']['mean_ft'] / summary['dynamic']['mean_ft']:.2f}"
           f" (target <= 1.5); online instants: {instants}")
-    results = {"drift": summary, "seconds": times}
+    sub = subdrifts(series, cal, {n: e.instants for n, e in per_side.items()})
+    print("mean SubDrift at the (online) instants, ft (reference: SubDrift I; others: II): "
+          + ", ".join(f"{m} {v:.2f}" for m, v in sub.items()))
+    results = {"drift": summary, "subdrift_ft": sub, "seconds": times}
     if not args.no_tracking:
         truth = [t for _, t in BagReader(args.bag).arrays([TRUTH_TOPIC])]
         x_range = tuple(json.loads((args.bag / "manifest.json").read_text())["covered_x_ft"])

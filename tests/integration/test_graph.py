@@ -177,7 +177,9 @@ def test_a_dead_node_is_reported(sample_bag: Path, tmp_path: Path, ros_domain: i
 @pytest.mark.parametrize(("exe", "params", "message"), [
     ("i24-tracker", ["latency_window_s:=20.0"], "'latency_window_s' is invalid (valid range"),
     ("i24-tracker", ["tracker:=deepsort"], "'tracker' = 'deepsort' is not one of"),
-    ("i24-detector", ["camera_id:=P01C01", "mode:=model"], "'mode' = 'model' needs"),
+    ("i24-detector", ["camera_id:=P01C01", "mode:=model", "threads:=0"],
+     "'threads' is invalid (valid range"),
+    ("i24-detector", ["camera_id:=P01C01"], "'detections_bag' is required in replay mode"),
     ("i24-roadway-projector", [], "parameter 'calibration' is required"),
 ])
 def test_invalid_parameters_are_refused_at_start(exe: str, params: list[str], message: str,

@@ -3,6 +3,10 @@ error of matched boxes (px), and roadway-space recall / precision at IoU 0.1 aft
 with the bag's calibration -- next to the same roadway figures for the bag's simulated
 detection set on the same frames.
 
+Roadway truth, two ways: the vehicles the camera sees (truth pixel boxes at least 30 %
+visible, projected like the detections: what a detector can find), and every vehicle whose
+x lies in the camera-side's extent, hidden or not (the tracker's truth).
+
     i24-eval-detector MODEL.pt BAG [--every N] [--json FILE]
 """
 
@@ -27,7 +31,8 @@ from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.topics import TRUTH_TOPIC, boxes_topic
-from i24_track.detection_eval import MatchCounts, evaluate_detections
+from i24_track.detection_eval import MatchCounts, evaluate_detections, match_frame
+from i24_track.projection import project_image_boxes
 
 __all__ = ["DetectorScores", "average_precision", "evaluate_bag", "main"]
 
@@ -35,8 +40,9 @@ __all__ = ["DetectorScores", "average_precision", "evaluate_bag", "main"]
 @dataclass(frozen=True)
 class DetectorScores:
     """ap50: AP at IoU 0.5 of enclosing boxes.  corner_error_px: mean corner distance of the
-    AP matches.  road_recall, road_precision: at bird's-eye IoU 0.1 in roadway coordinates;
-    sim_recall, sim_precision: the same for the simulated detection set.  frames, truth."""
+    AP matches.  road_recall, road_precision: at bird's-eye IoU 0.1 in roadway coordinates
+    against the visible truth; sim_*: the same for the simulated detection set; *_all:
+    against every vehicle in the extent.  frames, truth: frames and visible truth boxes."""
 
     ap50: float
     corner_error_px: float
@@ -44,6 +50,10 @@ class DetectorScores:
     road_precision: float
     sim_recall: float
     sim_precision: float
+    road_recall_all: float
+    road_precision_all: float
+    sim_recall_all: float
+    sim_precision_all: float
     frames: int
     truth: int
 
@@ -100,15 +110,31 @@ def evaluate_bag(detector: Detector, bag: str | Path, every: int = 5, batch: int
     frames = [ImageBoxesArray(stamp_ns=s.stamp_ns, camera_id=s.camera_id, corners=d.corners,
                               classes=d.classes, confidences=d.confidences)
               for s, d in zip(samples, dets, strict=True)]
+    visible = {(s.camera_id, s.stamp_ns): ImageBoxesArray(
+        stamp_ns=s.stamp_ns, camera_id=s.camera_id, corners=t, classes=s.classes,
+        confidences=np.ones(len(t))) for s, t in zip(samples, truths, strict=True)}
     truth = {t.stamp_ns: t for _, t in BagReader(bag).arrays([TRUTH_TOPIC])}
-    model = _total(evaluate_detections(frames, truth, cal))
-    wanted = {(s.camera_id, s.stamp_ns) for s in samples}
     sim_frames = [b for _, b in BagReader(bag).arrays([boxes_topic(c) for c in cal.camera_ids])
-                  if (b.camera_id, b.stamp_ns) in wanted]
-    sim = _total(evaluate_detections(sim_frames, truth, cal))
+                  if (b.camera_id, b.stamp_ns) in visible]
+    model, sim = _visible(frames, visible, cal), _visible(sim_frames, visible, cal)
+    model_all = _total(evaluate_detections(frames, truth, cal))
+    sim_all = _total(evaluate_detections(sim_frames, truth, cal))
     scores = DetectorScores(ap, err, model.recall, model.precision, sim.recall, sim.precision,
-                            len(samples), sum(len(t) for t in truths))
+                            model_all.recall, model_all.precision, sim_all.recall,
+                            sim_all.precision, len(samples), sum(len(t) for t in truths))
     return scores, frames
+
+
+def _visible(frames: Sequence[ImageBoxesArray],
+             truth: dict[tuple[str, int], ImageBoxesArray], cal: Calibration) -> MatchCounts:
+    """Matches against the visible truth boxes of the same frame, projected alike."""
+    total = MatchCounts()
+    for boxes in frames:
+        gt = project_image_boxes(truth[(boxes.camera_id, boxes.stamp_ns)], cal)
+        road = project_image_boxes(boxes, cal)
+        for d in (1, -1):
+            total.add(match_frame(road.select(road.direction == d), gt, gt.direction == d))
+    return total
 
 
 def _total(per_side: dict[str, MatchCounts]) -> MatchCounts:
@@ -132,9 +158,12 @@ def _main(argv: Sequence[str] | None) -> int:
     print(f"{scores.frames} frames, {scores.truth} truth boxes (visible >= 30 %)")
     print(f"  AP@0.5 (2D enclosing boxes) {scores.ap50:.3f}, mean corner error "
           f"{scores.corner_error_px:.2f} px")
-    print(f"  roadway IoU 0.1: model recall {scores.road_recall:.3f} precision "
+    print(f"  roadway IoU 0.1, visible truth: model recall {scores.road_recall:.3f} precision "
           f"{scores.road_precision:.3f}; simulated detection set recall {scores.sim_recall:.3f}"
           f" precision {scores.sim_precision:.3f}")
+    print(f"  roadway IoU 0.1, every vehicle in view: model recall {scores.road_recall_all:.3f}"
+          f" precision {scores.road_precision_all:.3f}; simulated detection set recall "
+          f"{scores.sim_recall_all:.3f} precision {scores.sim_precision_all:.3f}")
     if args.json:
         args.json.write_text(json.dumps(asdict(scores), indent=1))
     return 0

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from i24_calib.reestimate.metrics import drift_between, fitness, full_drift, set_error
+from i24_calib.reestimate.metrics import (
+    drift_between,
+    fitness,
+    full_drift,
+    set_error,
+    subdrift_i,
+    subdrift_ii,
+)
 
 
 def _translation(dx: float, dy: float) -> np.ndarray:
@@ -50,3 +57,12 @@ def test_full_drift_against_a_true_p() -> None:
     assert full_drift(h_true, p, region).ft == pytest.approx(0.0, abs=1e-8)
     shifted = _translation(1.0, 0.0) @ h_true  # every point 1 ft east in the state plane
     assert full_drift(shifted, p, region).ft == pytest.approx(1.0)
+
+
+def test_subdrifts_measure_reference_and_method_against_the_instant() -> None:
+    img = np.random.default_rng(4).uniform(0, 500, (20, 2))
+    st = np.random.default_rng(5).uniform(0, 500, (20, 2))
+    instant = _translation(2.0, 0.0)      # the camera has drifted 2 ft east
+    assert subdrift_i(np.eye(3), instant, img, st).ft == pytest.approx(2.0)
+    assert subdrift_ii(_translation(1.5, 0.0), instant, img, st).ft == pytest.approx(0.5)
+    assert subdrift_ii(instant, instant, img, st).px == pytest.approx(0.0)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-from collections import Counter
 
 import cv2
 import numpy as np
@@ -120,8 +119,7 @@ def test_drift_limit_refuses_a_far_homography(drift_run: DriftRun) -> None:
     g = SiftMatcher(bgs[0].image).match(bgs[1].image).g
     far_ref = np.array([[1.0, 0, 60.0], [0, 1, 0], [0, 0, 1]]) @ side.h  # 60 ft off
     with pytest.raises(MatchRejected) as info:
-        rediscover(bgs[1].image, bgs[1].center_ns, g, labels, areas, far_ref, config.rediscovery,
-                   Counter())
+        rediscover(bgs[1].image, bgs[1].center_ns, g, labels, areas, far_ref, config.rediscovery)
     assert info.value.reason == "drift_limit"
 
 
@@ -131,3 +129,15 @@ def test_side_without_labels_is_a_clear_error(drift_run: DriftRun) -> None:
     side = dataclasses.replace(drift_run.calibration.sides[SIDE], image_pts=None, state_pts=None)
     with pytest.raises(I24Error, match="no labeled correspondences"):
         labels_of(side)
+
+
+def test_subdrift_needs_no_truth_and_ranks_the_methods(drift_run: DriftRun) -> None:
+    from i24_calib.reestimate.report import subdrifts
+
+    side = drift_run.calibration.sides[SIDE]
+    est = estimate_side(side, drift_run.backgrounds["P02C01"], ReestimationConfig())
+    series = {m: [r for r in recs if r.camera_id == "P02C01" and r.direction > 0]
+              for m, recs in drift_run.series.items()}
+    sub = subdrifts(series, drift_run.calibration, {SIDE: est.instants})
+    assert sub["reference"] > 1.0              # SubDrift I: the camera has moved
+    assert sub["dynamic"] < 0.5 * sub["reference"]

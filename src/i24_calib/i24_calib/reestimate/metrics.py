@@ -27,7 +27,7 @@ from i24_calib.roadway import RoadwaySystem
 from i24_msgs_py.errors import I24Error
 
 __all__ = ["Drift", "TrueCameras", "drift_between", "fitness", "full_drift", "region_points",
-           "set_error"]
+           "set_error", "subdrift_i", "subdrift_ii"]
 
 Mapping = Callable[[np.ndarray], np.ndarray]
 
@@ -66,6 +66,20 @@ def fitness(h: np.ndarray, image_pts: np.ndarray, state_pts: np.ndarray) -> Drif
     return Drift(float(np.linalg.norm(apply_homography(h, img)[0] - st, axis=1).mean()),
                  float(np.linalg.norm(apply_homography(np.linalg.inv(h), st)[0] - img,
                                       axis=1).mean()))
+
+
+def subdrift_i(h_ref: np.ndarray, instant_h: np.ndarray, image_pts: np.ndarray,
+               state_pts: np.ndarray) -> Drift:
+    """SubDrift I: the reference against an instant's re-estimate, on that instant's
+    rediscovered points (image px (K, 2), state plane ft (K, 2))."""
+    return drift_between(h_ref, instant_h, image_pts, state_pts)
+
+
+def subdrift_ii(h_method: np.ndarray, instant_h: np.ndarray, image_pts: np.ndarray,
+                state_pts: np.ndarray) -> Drift:
+    """SubDrift II (re-estimation SubDrift): a method's homography at an instant against
+    that instant's re-estimate, on its points."""
+    return drift_between(h_method, instant_h, image_pts, state_pts)
 
 
 def region_points(side: CameraSide, roadway: RoadwaySystem, nx: int = 25,

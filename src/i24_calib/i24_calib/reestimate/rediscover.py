@@ -16,7 +16,6 @@ simulator's annotator clicks, or a real calibration's correspondences).  At time
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -189,10 +188,10 @@ def reference_areas(reference: np.ndarray, labels: Labels, config: RediscoveryCo
 
 
 def rediscover(background: np.ndarray, stamp_ns: int, g: np.ndarray, labels: Labels,
-               ref_area: np.ndarray, h_ref: np.ndarray, config: RediscoveryConfig,
-               rejected: Counter | None = None) -> InstantEstimate:
-    """Steps 4-11 for one background; raises :class:`MatchRejected` (counted in
-    ``rejected`` by the caller) when the instant gives no trustworthy homography."""
+               ref_area: np.ndarray, h_ref: np.ndarray, config: RediscoveryConfig
+               ) -> InstantEstimate:
+    """Steps 4-11 for one background; raises :class:`MatchRejected` (the caller counts it)
+    when the instant gives no trustworthy homography."""
     seeds, _ = apply_homography(g, labels.image)
     quads = find_quads(background, config)
     corner, quad, _ = _nearest_corners(seeds, quads, config.search_px)

@@ -13,10 +13,11 @@ import numpy as np
 
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
-from i24_calib.reestimate.metrics import TrueCameras, full_drift, region_points
+from i24_calib.reestimate.metrics import TrueCameras, full_drift, region_points, subdrift_ii
+from i24_calib.reestimate.rediscover import InstantEstimate
 from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource
 
-__all__ = ["DriftCurve", "drift_curves", "plot_drift", "summarize", "write_report"]
+__all__ = ["DriftCurve", "drift_curves", "plot_drift", "subdrifts", "summarize", "write_report"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +62,26 @@ def drift_curves(series: Mapping[str, Sequence[HomographyRecord]], calibration: 
                 px.append(d.px)
             out[method][name] = DriftCurve((stamps[frames] - stamps[0]) / 1e9, np.array(ft),
                                            np.array(px))
+    return out
+
+
+def subdrifts(series: Mapping[str, Sequence[HomographyRecord]], calibration: Calibration,
+              instants: Mapping[str, Sequence[InstantEstimate]]) -> dict[str, float]:
+    """Mean SubDrift (ft) per method at the instants, against each instant's re-estimate on
+    its rediscovered points -- for ``reference`` that is SubDrift I (the observed drift),
+    for the others SubDrift II.  Needs no truth."""
+    out = {}
+    for method, recs in series.items():
+        store = HomographyStore()
+        store.add(_reference_records(calibration))
+        store.add(recs)
+        values = []
+        for name, insts in instants.items():
+            side = calibration.sides[name]
+            for e in insts:
+                rec = store.lookup(side.camera_id, side.direction, e.stamp_ns).record
+                values.append(subdrift_ii(rec.h, e.h, e.image_pts, e.state_pts).ft)
+        out[method] = float(np.mean(values)) if values else float("nan")
     return out
 
 
