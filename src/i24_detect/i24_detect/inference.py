@@ -13,7 +13,10 @@ from i24_detect.anchors import box_iou, make_anchors
 from i24_detect.box_coder import decode, enclosing_boxes
 from i24_detect.checkpoint import load_checkpoint
 
-__all__ = ["Detections", "Detector", "nms", "to_tensor"]
+__all__ = ["DEFAULT_SCORE", "Detections", "Detector", "nms", "to_tensor"]
+
+#: confidence threshold: the best roadway F1 of the shipped model on its training bag
+DEFAULT_SCORE = 0.3
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,7 +48,7 @@ def to_tensor(images: np.ndarray) -> torch.Tensor:
 class Detector:
     """A checkpoint ready to run: ``detect(inputs, scale)``."""
 
-    def __init__(self, checkpoint: str | Path, device: str = "cpu", score: float = 0.4,
+    def __init__(self, checkpoint: str | Path, device: str = "cpu", score: float = DEFAULT_SCORE,
                  nms_iou: float = 0.5, max_boxes: int = 300) -> None:
         self.model, self.input_size, self.extra = load_checkpoint(checkpoint, device)
         self.device = device

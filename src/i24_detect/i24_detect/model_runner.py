@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from i24_detect.frames import RollingAverage, network_input
-from i24_detect.inference import Detector
+from i24_detect.inference import DEFAULT_SCORE, Detector
 from i24_msgs_py.errors import I24Error
 
 __all__ = ["DEFAULT_CHECKPOINT", "FrameBoxes", "ModelRunner", "torch_threads"]
@@ -38,7 +38,7 @@ class FrameBoxes:
 class ModelRunner:
     """Decode, keep the rolling average, batch, detect, mask."""
 
-    def __init__(self, checkpoint: str | Path, device: str = "cpu", score: float = 0.4,
+    def __init__(self, checkpoint: str | Path, device: str = "cpu", score: float = DEFAULT_SCORE,
                  batch: int = 1, mask: str | Path | None = None,
                  average_frames: float = 50.0) -> None:
         self.detector = Detector(checkpoint, device, score)

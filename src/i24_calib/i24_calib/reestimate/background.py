@@ -9,7 +9,7 @@ decode is skipped and counted, never fatal.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -159,7 +159,7 @@ def backgrounds_from_bag(bag: str | Path, camera_ids: Iterable[str] | None = Non
     acc: dict[str, BackgroundAccumulator] = {}
     out: dict[str, list[Background]] = {}
     skipped = Counter() if skipped is None else skipped
-    for raw, msg in tqdm(_frames(reader, topics), desc="backgrounds", unit="frame",
+    for raw, msg in tqdm(reader.read(topics), desc="backgrounds", unit="frame",
                          disable=not progress):
         cam = camera_of_topic(raw.topic)
         frame = decode_jpeg(msg.data)
@@ -174,6 +174,3 @@ def backgrounds_from_bag(bag: str | Path, camera_ids: Iterable[str] | None = Non
         out.setdefault(cam, []).extend(a.flush())
     return out
 
-
-def _frames(reader: BagReader, topics: list[str]) -> Iterator:
-    return reader.read(topics)

@@ -39,6 +39,7 @@ class OnlineCameraEstimator:
         self.config = config or ReestimationConfig()
         self.sides = [s for s in sides if s.valid]
         self.counts: Counter = Counter()
+        self.last_error = ""  # why the latest reference frame was refused, if one was
         self.accumulator = BackgroundAccumulator(camera_id, self.config.online_background,
                                                  self.counts)
         self._trackers: dict[str, SideTracker] = {}

@@ -19,6 +19,7 @@ from typing import Any
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage
 
+from i24_detect.inference import DEFAULT_SCORE
 from i24_detect.model_runner import DEFAULT_CHECKPOINT, ModelRunner, torch_threads
 from i24_detect.replay import DetectionSet
 from i24_msgs.msg import ImageBoxes
@@ -62,7 +63,8 @@ class DetectorNode(Node):
     def _init_model(self) -> None:
         checkpoint = declare(self, "checkpoint", str(DEFAULT_CHECKPOINT), "model: checkpoint")
         device = declare(self, "device", "cpu", "model: torch device (cpu, cuda, cuda:1)")
-        score = declare(self, "score_threshold", 0.4, "model: least confidence", (0.0, 1.0))
+        score = declare(self, "score_threshold", DEFAULT_SCORE, "model: least confidence",
+                        (0.0, 1.0))
         batch = declare(self, "batch", 1, "model: frames per forward pass", (1, 64))
         mask = declare(self, "mask", "", "model: PNG mask, white = keep (optional)")
         threads = declare(self, "threads", 1, "model: torch CPU threads", (1, 64))
