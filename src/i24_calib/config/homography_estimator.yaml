@@ -4,6 +4,7 @@ homography_estimator:
   ros__parameters:
     calibration: ""          # reference calibration folder with labeled points (required)
     cameras: [""]            # camera ids; empty = every camera of the calibration
+    best_effort: false       # subscribe the images best effort (camera drivers that publish so)
     window_s: 20.0           # background window (s); the offline methods use the seed's 60
     overlap: 0.5             # background overlap fraction
     min_frames: 10           # frames a background needs

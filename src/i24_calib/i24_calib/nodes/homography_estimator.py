@@ -31,7 +31,7 @@ from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, QosKind, image_topic, qos_profi
 
 __all__ = ["HomographyEstimator", "main"]
 
-_FRAME_QUEUE = 100
+_FRAME_QUEUE = 1000
 
 
 class HomographyEstimator(Node):
@@ -51,9 +51,11 @@ class HomographyEstimator(Node):
                 self.estimators[cam] = OnlineCameraEstimator(cam, sides, config)
             except I24Error as exc:
                 raise ParameterError(f"node {self.get_name()}: cameras: {exc}") from None
+        best_effort = declare(self, "best_effort", False, "subscribe images best effort "
+                              "(for camera drivers that publish so); default reliable")
         self.pub = self.create_publisher(Homography, HOMOGRAPHY_TOPIC,
                                          qos_profile(QosKind.LATCHED))
-        qos = qos_profile(QosKind.SENSOR)
+        qos = qos_profile(QosKind.SENSOR if best_effort else QosKind.STREAM)
         qos.depth = _FRAME_QUEUE
         for cam in self.estimators:
             self.create_subscription(CompressedImage, image_topic(cam), self.on_image, qos)

@@ -25,7 +25,9 @@ class MatchConfig:
         n_features: SIFT keypoints per image (0 = all).  ratio: Lowe's ratio test.
         ransac_px: RANSAC reprojection threshold (px).  min_inliers: fewest RANSAC inliers.
         max_translation_px: largest shift of the image centre.  max_rotation_deg: largest
-        in-plane rotation.  max_scale_change: largest |scale - 1|.
+        in-plane rotation.  max_scale_change: largest |scale - 1|.  seed: OpenCV's random
+        generator is reset to it before each match (FLANN's trees and RANSAC draw from it),
+        so an instant's result does not depend on what ran before.
     """
 
     n_features: int = 4000
@@ -35,6 +37,7 @@ class MatchConfig:
     max_translation_px: float = 60.0
     max_rotation_deg: float = 3.0
     max_scale_change: float = 0.05
+    seed: int = 0
 
     def __post_init__(self) -> None:
         for name in ("ratio", "ransac_px", "max_translation_px", "max_rotation_deg",
@@ -102,6 +105,7 @@ class SiftMatcher:
         cfg = self.config
         if image.shape[:2] != self._shape:
             raise MatchRejected("wrong_size", f"{image.shape[:2]} vs {self._shape}")
+        cv2.setRNGSeed(cfg.seed)
         kp, desc = self._detect(image)
         if desc is None or len(kp) < cfg.min_inliers:
             raise MatchRejected("few_keypoints", f"{0 if desc is None else len(kp)}")
