@@ -29,7 +29,7 @@ from i24_calib.calibration import Calibration
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.env import configure_ros_environment
 from i24_msgs_py.topics import TRUTH_TOPIC, boxes_topic, image_topic
-from i24_track.detection_eval import MatchCounts, evaluate_detections
+from i24_track.detection_eval import MatchCounts, match_camera_frame
 from i24_track.projection import ProjectionStats, project_image_boxes
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,15 +93,14 @@ def step_evaluate(cal: Calibration) -> None:
     truth = {t.stamp_ns: t for _, t in BagReader(BAG).arrays([TRUTH_TOPIC])}
     stats = ProjectionStats()
     points = []
-
-    def frames():
-        for _, boxes in BagReader(BAG).arrays([boxes_topic(c) for c in cal.camera_ids]):
-            road = project_image_boxes(boxes, cal)
-            points.append(np.column_stack([np.full(len(road), boxes.stamp_ns / 1e9), road.x,
-                                           road.direction]))
-            yield boxes
-
-    per_side = evaluate_detections(frames(), truth, cal, stats)
+    per_side: dict[str, MatchCounts] = {}
+    for _, boxes in BagReader(BAG).arrays([boxes_topic(c) for c in cal.camera_ids]):
+        road = project_image_boxes(boxes, cal, stats)  # once: for the scores and the plot
+        points.append(np.column_stack([np.full(len(road), boxes.stamp_ns / 1e9), road.x,
+                                       road.direction]))
+        for name, counts in match_camera_frame(road, boxes.camera_id, truth[boxes.stamp_ns],
+                                               cal).items():
+            per_side.setdefault(name, MatchCounts()).add(counts)
     total = MatchCounts()
     print(f"[3/4] simulated detections projected to roadway coordinates with the reference "
           f"calibration ({stats.boxes_in} boxes in, {stats.boxes_out} out, dropped: "

@@ -6,13 +6,24 @@ from __future__ import annotations
 import bisect
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from i24_msgs_py.arrays import HomographyRecord, HomographySource
+from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource
 
-__all__ = ["FALLBACK_ORDER", "HomographyStore", "Lookup"]
+if TYPE_CHECKING:
+    from i24_calib.calibration import Calibration
+
+__all__ = ["FALLBACK_ORDER", "HomographyStore", "Lookup", "reference_records"]
 
 FALLBACK_ORDER = (HomographySource.DYNAMIC, HomographySource.ONLINE, HomographySource.STATIC,
                   HomographySource.SIFT, HomographySource.REFERENCE)
+
+
+def reference_records(calibration: Calibration) -> list[HomographyRecord]:
+    """A calibration's H / P per side as open-ended ``REFERENCE`` records (the last fallback)."""
+    return [HomographyRecord(s.camera_id, Direction(s.direction), s.h, s.p, 0, 0,
+                             HomographySource.REFERENCE, s.valid)
+            for s in calibration.sides.values()]
 
 
 @dataclass(frozen=True)
@@ -28,6 +39,15 @@ class HomographyStore:
     """Records by (camera_id, direction) and source, each sorted by ``valid_from_ns``."""
 
     _series: dict[tuple[str, int, int], list[HomographyRecord]] = field(default_factory=dict)
+
+    @classmethod
+    def with_reference(cls, calibration: Calibration, records: Iterable[HomographyRecord] = ()
+                       ) -> HomographyStore:
+        """A store holding ``calibration``'s reference records, then ``records``."""
+        store = cls()
+        store.add(reference_records(calibration))
+        store.add(records)
+        return store
 
     def add(self, records: Iterable[HomographyRecord]) -> int:
         """Insert records (a record with the same side, source and start replaces the old)."""

@@ -26,6 +26,7 @@ from i24_calib.reestimate.background import decode_jpeg
 from i24_detect.frames import RollingAverage, network_input, vanishing_points
 from i24_msgs_py.arrays import CORNER_NAMES, ImageBoxesArray
 from i24_msgs_py.bag import BagReader
+from i24_msgs_py.convert import from_msg
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import camera_of_topic, image_topic, truth_boxes_topic
 
@@ -71,7 +72,8 @@ def samples_from_bag(bag: str | Path, size: tuple[int, int] = (480, 270), every:
     cal = Calibration.load(Path(bag) / "calibration")
     cams = sorted(cameras) if cameras is not None else cal.camera_ids
     topics = [t for c in cams for t in (image_topic(c), truth_boxes_topic(c))]
-    missing = [t for t in topics if t not in reader.topics()]
+    present = reader.topics()
+    missing = [t for t in topics if t not in present]
     if missing:
         raise I24Error(f"{bag}: no topic {missing[0]} (render the frames: render.enabled)")
     avg = {c: RollingAverage(average_frames) for c in cams}
@@ -82,7 +84,7 @@ def samples_from_bag(bag: str | Path, size: tuple[int, int] = (480, 270), every:
     for raw in tqdm(reader.messages(topics), desc="frames", unit="msg", disable=not progress):
         cam = camera_of_topic(raw.topic)
         if raw.topic.endswith("boxes_image"):
-            truth[cam] = reader_arrays(reader, raw)
+            truth[cam] = from_msg(reader.decode(raw))
             continue
         msg = reader.decode(raw)
         frame = decode_jpeg(msg.data)
@@ -102,12 +104,6 @@ def samples_from_bag(bag: str | Path, size: tuple[int, int] = (480, 270), every:
                           (boxes.corners[keep] * s).astype(np.float32),
                           boxes.classes[keep].astype(np.int64), vps[cam], s))
     return out
-
-
-def reader_arrays(reader: BagReader, raw) -> ImageBoxesArray:
-    from i24_msgs_py.convert import from_msg
-
-    return from_msg(reader.decode(raw))
 
 
 def flip(sample: Sample) -> Sample:

@@ -10,6 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from i24_calib.reestimate.background import decode_jpeg
 from i24_detect.frames import RollingAverage, network_input
 from i24_detect.inference import DEFAULT_SCORE, Detector
 from i24_msgs_py.errors import I24Error
@@ -55,7 +56,7 @@ class ModelRunner:
 
     def add(self, stamp_ns: int, jpeg: bytes) -> list[FrameBoxes]:
         """One compressed frame; the boxes of every frame of a batch that became full."""
-        frame = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR) if jpeg else None
+        frame = decode_jpeg(jpeg)
         if frame is None:
             self.counts["frames_corrupt"] += 1
             return []

@@ -14,7 +14,7 @@ import numpy as np
 
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
-from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource, RoadwayBoxesArray
+from i24_msgs_py.arrays import HomographyRecord, RoadwayBoxesArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import boxes_topic
 from i24_track.projection import ProjectionStats, TimedCalibration, project_image_boxes
@@ -41,12 +41,8 @@ def roadway_frames(bag: str | Path, calibration: Calibration,
 
     ``homographies``: time-indexed records (e.g. a re-estimated series) used where they
     cover a stamp, the calibration's own H / P elsewhere (the homography service's rule)."""
-    store = HomographyStore()
-    store.add(HomographyRecord(s.camera_id, Direction(s.direction), s.h, s.p, 0, 0,
-                               HomographySource.REFERENCE, s.valid)
-              for s in calibration.sides.values())
-    store.add(homographies)
-    timed = TimedCalibration(calibration, store)
+    timed = TimedCalibration(calibration,
+                             HomographyStore.with_reference(calibration, homographies))
     per_stamp: dict[int, list[RoadwayBoxesArray]] = defaultdict(list)
     topics = [boxes_topic(c) for c in calibration.camera_ids]
     for _, boxes in BagReader(bag).arrays(topics):

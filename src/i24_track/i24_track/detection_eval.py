@@ -18,7 +18,7 @@ from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray, TracksArray
 from i24_track.iou import intervals, pairwise_iou
 from i24_track.projection import ProjectionStats, project_image_boxes
 
-__all__ = ["LAX_IOU", "MatchCounts", "evaluate_detections", "match_frame"]
+__all__ = ["LAX_IOU", "MatchCounts", "evaluate_detections", "match_camera_frame", "match_frame"]
 
 LAX_IOU = 0.1
 
@@ -82,23 +82,34 @@ def match_frame(dets: RoadwayBoxesArray, truth: TracksArray, truth_mask: np.ndar
     return counts
 
 
+def match_camera_frame(road: RoadwayBoxesArray, camera_id: str, truth: TracksArray,
+                       calibration: Calibration, threshold: float = LAX_IOU
+                       ) -> dict[str, MatchCounts]:
+    """One camera frame's projected boxes against the truth of their stamp, per camera-side
+    (truth: every vehicle whose x lies in the side's extent)."""
+    out = {}
+    for d in (1, -1):
+        side = calibration.sides.get(f"{camera_id}_{'EB' if d > 0 else 'WB'}")
+        if side is None or side.extent is None:
+            continue
+        x0, x1 = side.extent[:2]
+        mask = (truth.direction == d) & (truth.x >= x0) & (truth.x <= x1)
+        out[side.name] = match_frame(road.select(road.direction == d), truth, mask, threshold)
+    return out
+
+
 def evaluate_detections(frames: Iterable[ImageBoxesArray], truth: Mapping[int, TracksArray],
                         calibration: Calibration, stats: ProjectionStats | None = None,
                         threshold: float = LAX_IOU) -> dict[str, MatchCounts]:
     """Per camera-side matches of image detections, projected with ``calibration``, against
-    the truth of their stamp (every vehicle whose x lies in the side's extent)."""
+    the truth of their stamp (:func:`match_camera_frame`)."""
     per_side: dict[str, MatchCounts] = {}
     for boxes in frames:
         gt = truth.get(boxes.stamp_ns)
         if gt is None:
             continue
         road = project_image_boxes(boxes, calibration, stats)
-        for d in (1, -1):
-            side = calibration.sides.get(f"{boxes.camera_id}_{'EB' if d > 0 else 'WB'}")
-            if side is None or side.extent is None:
-                continue
-            x0, x1 = side.extent[:2]
-            mask = (gt.direction == d) & (gt.x >= x0) & (gt.x <= x1)
-            counts = match_frame(road.select(road.direction == d), gt, mask, threshold)
-            per_side.setdefault(side.name, MatchCounts()).add(counts)
+        for name, counts in match_camera_frame(road, boxes.camera_id, gt, calibration,
+                                               threshold).items():
+            per_side.setdefault(name, MatchCounts()).add(counts)
     return per_side

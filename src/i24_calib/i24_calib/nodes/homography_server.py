@@ -20,7 +20,6 @@ from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
 from i24_msgs.msg import Homography
 from i24_msgs.srv import GetHomography
-from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.convert import from_msg, stamp_to_ns, to_msg
 from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
@@ -36,11 +35,7 @@ class HomographyServer(Node):
         series = declare(self, "series", [""], "bags of Homography series (dynamic, static)")
         if not folder:
             raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
-        self.store = HomographyStore()
-        cal = Calibration.load(folder)
-        self.store.add(HomographyRecord(s.camera_id, Direction(s.direction), s.h, s.p, 0, 0,
-                                        HomographySource.REFERENCE, s.valid)
-                       for s in cal.sides.values())
+        self.store = HomographyStore.with_reference(Calibration.load(folder))
         for bag in (b for b in series if b):
             self.store.add(r for _, r in BagReader(bag).arrays([HOMOGRAPHY_TOPIC]))
         self.diag = Diagnostics(self)

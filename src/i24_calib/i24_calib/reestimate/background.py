@@ -83,6 +83,7 @@ class BackgroundAccumulator:
     config: BackgroundConfig = field(default_factory=BackgroundConfig)
     skipped: Counter = field(default_factory=Counter)
     _origin: int | None = None
+    _shape: tuple[int, ...] | None = None
     _sums: dict[int, tuple[np.ndarray, int]] = field(default_factory=dict)
     _last_ns: int = -1
     _next_k: int = 0
@@ -94,8 +95,9 @@ class BackgroundAccumulator:
             return []
         if self._origin is None:
             self._origin = stamp_ns - stamp_ns % self.config.step_ns
-        shape = next(iter(self._sums.values()))[0].shape if self._sums else frame.shape
-        if frame.shape != shape or frame.ndim != 3:
+        if self._shape is None and frame.ndim == 3:
+            self._shape = frame.shape
+        if frame.shape != self._shape:  # every window of a camera has its first frame's size
             self.skipped["wrong_size"] += 1
             return []
         self._last_ns = stamp_ns

@@ -15,7 +15,7 @@ from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
 from i24_calib.reestimate.metrics import TrueCameras, full_drift, region_points, subdrift_ii
 from i24_calib.reestimate.rediscover import InstantEstimate
-from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource
+from i24_msgs_py.arrays import HomographyRecord
 
 __all__ = ["DriftCurve", "drift_curves", "plot_drift", "subdrifts", "summarize", "write_report"]
 
@@ -27,12 +27,6 @@ class DriftCurve:
     t_s: np.ndarray
     ft: np.ndarray
     px: np.ndarray
-
-
-def _reference_records(cal: Calibration) -> list[HomographyRecord]:
-    return [HomographyRecord(s.camera_id, Direction(s.direction), s.h, s.p, 0, 0,
-                             HomographySource.REFERENCE, s.valid)
-            for s in cal.sides.values()]
 
 
 def drift_curves(series: Mapping[str, Sequence[HomographyRecord]], calibration: Calibration,
@@ -47,9 +41,7 @@ def drift_curves(series: Mapping[str, Sequence[HomographyRecord]], calibration: 
     frames = np.arange(0, len(stamps), max(1, int(round(every_s / dt))))
     out: dict[str, dict[str, DriftCurve]] = {}
     for method, recs in series.items():
-        store = HomographyStore()
-        store.add(_reference_records(calibration))
-        store.add(recs)
+        store = HomographyStore.with_reference(calibration, recs)
         out[method] = {}
         for name in names:
             side = calibration.sides[name]
@@ -72,9 +64,7 @@ def subdrifts(series: Mapping[str, Sequence[HomographyRecord]], calibration: Cal
     for the others SubDrift II.  Needs no truth."""
     out = {}
     for method, recs in series.items():
-        store = HomographyStore()
-        store.add(_reference_records(calibration))
-        store.add(recs)
+        store = HomographyStore.with_reference(calibration, recs)
         values = []
         for name, insts in instants.items():
             side = calibration.sides[name]
