@@ -122,12 +122,12 @@ def step_track(cal: Calibration) -> None:
 
     from i24_msgs_py.bag import BagWriter
     from i24_msgs_py.topics import TRACKS_TOPIC
-    from i24_track.batch import roadway_frames, run_tracker
+    from i24_track.batch import roadway_steps, run_tracker
     from i24_track.evaluate import evaluate_tracks, roadway_sequence
     from i24_track.trackers import TRACKER_NAMES, make_tracker
     from i24_track.trajectories import to_frames
 
-    frames = roadway_frames(BAG, cal)
+    frames = roadway_steps(BAG, cal)
     n_boxes = sum(len(f) for f in frames)
     truth = [t for _, t in BagReader(BAG).arrays([TRUTH_TOPIC])]
     stamps = [t.stamp_ns for t in truth]

@@ -13,7 +13,7 @@ from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_sim.generate import TRUTH_TOPIC, generate
 from i24_sim.scenario import load_scenario
-from i24_track.batch import roadway_frames
+from i24_track.batch import roadway_steps
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -34,4 +34,4 @@ def default_run(tmp_path_factory: pytest.TempPathFactory) -> ScenarioRun:
     cal = Calibration.load(bag / "calibration")
     truth = [t for _, t in BagReader(bag).arrays([TRUTH_TOPIC])]
     covered = tuple(json.loads((bag / "manifest.json").read_text())["covered_x_ft"])
-    return ScenarioRun(bag, roadway_frames(bag, cal), truth, covered)  # type: ignore[arg-type]
+    return ScenarioRun(bag, roadway_steps(bag, cal), truth, covered)  # type: ignore[arg-type]

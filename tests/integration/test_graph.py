@@ -18,7 +18,7 @@ from i24_msgs_py.nodes.node_tools import wait_for_subscriptions
 from i24_msgs_py.topics import image_topic
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
-from i24_track.batch import roadway_frames
+from i24_track.batch import roadway_steps
 from i24_track.evaluate import evaluate_tracks, roadway_sequence
 from i24_track.trackers import make_tracker
 
@@ -95,7 +95,7 @@ def test_streaming_equals_batch_and_nothing_is_dropped(sample_bag: Path, tmp_pat
     assert len(road) == FRAMES * len(CAMERAS)           # nothing dropped at 1x real time
     assert len(stream) == FRAMES
     cal = Calibration.load(sample_bag / "calibration")
-    frames = roadway_frames(sample_bag, cal)
+    frames = roadway_steps(sample_bag, cal)
     assert sum(len(b) for b in road) == sum(len(f) for f in frames)
     tracker = make_tracker("bytetrack_l2")
     batch = [tracker.update(f) for f in frames]

@@ -5,12 +5,8 @@ The same cores the streaming nodes use, without the middleware.
 
 from __future__ import annotations
 
-import dataclasses
-from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
-
-import numpy as np
 
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
@@ -18,32 +14,26 @@ from i24_msgs_py.arrays import HomographyRecord, RoadwayBoxesArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import boxes_topic
 from i24_track.projection import ProjectionStats, TimedCalibration, project_image_boxes
-from i24_track.trackers import KalmanTracker, OracleTracker
+from i24_track.step import Step, group_steps
+from i24_track.trackers import KalmanTracker
 from i24_track.trajectories import Trajectory
 
-__all__ = ["merge_boxes", "roadway_frames", "run_tracker"]
-
-_BOX_FIELDS = [f.name for f in dataclasses.fields(RoadwayBoxesArray) if f.name != "stamp_ns"]
+__all__ = ["roadway_steps", "run_tracker"]
 
 
-def merge_boxes(parts: Sequence[RoadwayBoxesArray], stamp_ns: int) -> RoadwayBoxesArray:
-    """All cameras' boxes of one time as one container."""
-    if not parts:
-        return RoadwayBoxesArray(stamp_ns=stamp_ns)
-    return RoadwayBoxesArray(stamp_ns=stamp_ns, **{
-        k: np.concatenate([getattr(p, k) for p in parts]) for k in _BOX_FIELDS})
+def roadway_steps(bag: str | Path, calibration: Calibration,
+                  stats: ProjectionStats | None = None,
+                  homographies: Iterable[HomographyRecord] = (),
+                  step_s: float = 0.0) -> list[Step]:
+    """Every camera's detections of a bag projected and grouped into tracker steps.
 
-
-def roadway_frames(bag: str | Path, calibration: Calibration,
-                   stats: ProjectionStats | None = None,
-                   homographies: Iterable[HomographyRecord] = ()) -> list[RoadwayBoxesArray]:
-    """Every camera's detections of a bag projected and merged per stamp, in stamp order.
-
+    ``step_s``: 0 groups the messages of equal stamps (synchronized cameras), else those of
+    each clock-aligned ``step_s`` interval, every box keeping its own stamp.
     ``homographies``: time-indexed records (e.g. a re-estimated series) used where they
     cover a stamp, the calibration's own H / P elsewhere (the homography service's rule)."""
     timed = TimedCalibration(calibration,
                              HomographyStore.with_reference(calibration, homographies))
-    per_stamp: dict[int, list[RoadwayBoxesArray]] = defaultdict(list)
+    parts: list[RoadwayBoxesArray] = []
     topics = [boxes_topic(c) for c in calibration.camera_ids]
     for _, boxes in BagReader(bag).arrays(topics):
         cal = timed.at(boxes.camera_id, boxes.stamp_ns)
@@ -52,13 +42,13 @@ def roadway_frames(bag: str | Path, calibration: Calibration,
                 stats.boxes_in += len(boxes)
                 stats.drop("no_homography", len(boxes))
             continue
-        per_stamp[boxes.stamp_ns].append(project_image_boxes(boxes, cal, stats))
-    return [merge_boxes(per_stamp[s], s) for s in sorted(per_stamp)]
+        parts.append(project_image_boxes(boxes, cal, stats))
+    return group_steps(parts, int(round(step_s * 1e9)))
 
 
-def run_tracker(tracker: KalmanTracker | OracleTracker, frames: Iterable[RoadwayBoxesArray]
+def run_tracker(tracker: KalmanTracker, steps: Iterable[Step | RoadwayBoxesArray]
                 ) -> list[Trajectory]:
-    """Step the tracker over the frames and finish it."""
-    for frame in frames:
-        tracker.update(frame)
+    """Step the tracker (any of the registry's, the Oracle included) and finish it."""
+    for step in steps:
+        tracker.update(step)
     return tracker.finish()

@@ -1,6 +1,7 @@
 """Command lines of i24_track.
 
     i24-track BAG --tracker NAME --out TRACKS [--calibration DIR] [--homographies SERIES]
+              [--step-s SECONDS]
     i24-eval TRACKS --truth BAG [--x-range LO HI] [--json FILE] [--plots DIR]
     i24-bench-trackers BAG --out DIR [--trackers NAME ...]
 """
@@ -20,7 +21,7 @@ from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
-from i24_track.batch import roadway_frames, run_tracker
+from i24_track.batch import roadway_steps, run_tracker
 from i24_track.evaluate import (
     evaluate_tracks,
     median_sizes,
@@ -52,13 +53,13 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
     return 0.0, 23_000.0  # the seed's evaluation range
 
 
-def _track(bag: Path, name: str, calibration: Path | None, homographies: Sequence[Path] = ()
-           ) -> tuple[list[TracksArray], float, int, ProjectionStats]:
+def _track(bag: Path, name: str, calibration: Path | None, homographies: Sequence[Path] = (),
+           step_s: float = 0.0) -> tuple[list[TracksArray], float, int, ProjectionStats]:
     cal = Calibration.load(calibration or bag / "calibration")
     stats = ProjectionStats()
     records = [r for path in homographies
                for _, r in BagReader(path).arrays([HOMOGRAPHY_TOPIC])]
-    frames = roadway_frames(bag, cal, stats, records)
+    frames = roadway_steps(bag, cal, stats, records, step_s)
     truth = _truth(bag) if name == "oracle" else None
     t0 = time.perf_counter()
     trajectories = run_tracker(make_tracker(name, truth=truth), frames)
@@ -83,9 +84,15 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
     p.add_argument("--homographies", type=Path, action="append", default=[], metavar="SERIES",
                    help="homography series bag (i24-calib reestimate), used where it covers a "
                         "stamp (repeatable)")
+    p.add_argument("--step-s", type=float, default=0.0, metavar="SECONDS",
+                   help="tracker step for unsynchronized cameras: the boxes of each interval "
+                        "form one step, each compared at its own stamp (default 0: one step "
+                        "per stamp)")
     args = p.parse_args(argv)
+    if not 0.0 <= args.step_s <= 1.0:
+        raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
     tracks, seconds, n_boxes, stats = _track(args.bag, args.tracker, args.calibration,
-                                             args.homographies)
+                                             args.homographies, args.step_s)
     _write_tracks(args.out, tracks)
     ids = {int(i) for t in tracks for i in t.ids}
     print(f"i24-track: {args.tracker}: {n_boxes} boxes ({stats.dropped or 'none'} dropped in "

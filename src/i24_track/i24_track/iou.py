@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
-__all__ = ["candidate_pairs", "intervals", "pairwise_iou", "pairwise_iou_sparse"]
+__all__ = ["candidate_pairs", "intervals", "pair_iou", "pairwise_iou", "pairwise_iou_sparse"]
 
 
 def intervals(x: np.ndarray, y: np.ndarray, length: np.ndarray, width: np.ndarray,
@@ -51,18 +51,22 @@ def pairwise_iou_sparse(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]
     Returns:
         (i, j, iou): pairs with iou > 0.
     """
-    a_lo, a_hi, a_ylo, a_yhi = a
-    b_lo, b_hi, b_ylo, b_yhi = b
-    i, j = candidate_pairs(a_lo, a_hi, b_lo, b_hi)
-    ix = np.minimum(a_hi[i], b_hi[j]) - np.maximum(a_lo[i], b_lo[j])
-    iy = np.minimum(a_yhi[i], b_yhi[j]) - np.maximum(a_ylo[i], b_ylo[j])
-    inter = np.clip(ix, 0, None) * np.clip(iy, 0, None)
-    area_a = (a_hi - a_lo) * (a_yhi - a_ylo)
-    area_b = (b_hi - b_lo) * (b_yhi - b_ylo)
-    union = area_a[i] + area_b[j] - inter
-    iou = np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
+    i, j = candidate_pairs(a[0], a[1], b[0], b[1])
+    iou = pair_iou(tuple(v[i] for v in a), tuple(v[j] for v in b))
     keep = iou > 0
     return i[keep], j[keep], iou[keep]
+
+
+def pair_iou(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> np.ndarray:
+    """IoU (K,) of the footprints ``a[k]`` and ``b[k]`` (``intervals(...)`` tuples of equal
+    length K, already paired)."""
+    a_lo, a_hi, a_ylo, a_yhi = a
+    b_lo, b_hi, b_ylo, b_yhi = b
+    ix = np.minimum(a_hi, b_hi) - np.maximum(a_lo, b_lo)
+    iy = np.minimum(a_yhi, b_yhi) - np.maximum(a_ylo, b_ylo)
+    inter = np.clip(ix, 0, None) * np.clip(iy, 0, None)
+    union = (a_hi - a_lo) * (a_yhi - a_ylo) + (b_hi - b_lo) * (b_yhi - b_ylo) - inter
+    return np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
 
 
 def pairwise_iou(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> np.ndarray:

@@ -12,3 +12,9 @@ nms_iou: 0.1
 max_age_s: 2.0
 min_hits: 2
 min_length: 10
+# Birth and duplicate rules in bird's-eye roadway space (not in Table 3): footprints of two
+# vehicles never overlap, so the state-space NMS threshold decides "one vehicle" throughout.
+speed_prior_radius_ft: 300.0
+duplicate_iou: 0.1
+birth_nms_iou: 0.1
+overlap_match: true

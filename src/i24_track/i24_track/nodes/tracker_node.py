@@ -1,7 +1,8 @@
 """``i24-tracker``: fuses every camera's roadway boxes into tracks.
 
 Subscribes ``/i24/roadway/boxes``, reorders by stamp within ``latency_window_s`` (messages
-later than that are dropped and counted), steps the chosen tracker once per stamp with all
+later than that are dropped and counted), steps the chosen tracker once per stamp (or per
+``step_s`` interval, every box at its own stamp: unsynchronized cameras) with all
 cameras' boxes, and publishes ``/i24/tracks`` and ``/i24/tracks/markers``
 (visualization_msgs/MarkerArray, one cube per track, for RViz and Foxglove).  When no box
 has arrived for a window's worth of wall time, what is pending is released.
@@ -18,7 +19,7 @@ from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
 from i24_msgs.msg import RoadwayBoxes, Tracks
-from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
+from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.convert import to_msg
 from i24_msgs_py.nodes.node_tools import Diagnostics, declare, decode_counted, run_node
 from i24_msgs_py.topics import (
@@ -29,6 +30,7 @@ from i24_msgs_py.topics import (
     qos_profile,
 )
 from i24_track.reorder import ReorderBuffer
+from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 
 __all__ = ["TrackerNode", "main"]
@@ -48,7 +50,10 @@ class TrackerNode(Node):
         self.tracker = make_tracker(tracker)
         expected = declare(self, "expected_cameras", 0, "messages per stamp to wait for "
                            "(0 = learn from the stream)", (0, 10_000))
-        self.buffer = ReorderBuffer(int(window * 1e9), expected)
+        step = declare(self, "step_s", 0.0, "tracker step: 0 = one step per stamp "
+                       "(synchronized cameras), else the boxes of each interval, each box "
+                       "compared at its own stamp", (0.0, 1.0))
+        self.buffer = ReorderBuffer(int(window * 1e9), expected, int(round(step * 1e9)))
         self.window_s = window
         self.last_arrival = time.monotonic()
         self.diag = Diagnostics(self)
@@ -74,8 +79,8 @@ class TrackerNode(Node):
         if self.buffer.pending and time.monotonic() - self.last_arrival > self.window_s:
             self.step(self.buffer.flush())
 
-    def step(self, frames: list[RoadwayBoxesArray]) -> None:
-        for frame in frames:
+    def step(self, steps: list[Step]) -> None:
+        for frame in steps:
             tracks = self.tracker.update(frame)
             self.pub.publish(to_msg(tracks))
             self.diag.count("steps")

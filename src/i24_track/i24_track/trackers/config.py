@@ -24,9 +24,9 @@ class TrackerConfig:
 
     Attributes:
         name: registry name.
-        association: ``byte`` (three stages over high / low boxes) or ``single`` (one stage
-            over every box above ``min_confidence``).
-        metric: ``l2`` (back-bottom-centre distance, gate ``max_distance_ft``) or ``iou``
+        association: ``byte`` (three stages over high / low boxes, and the overlap stage) or
+            ``single`` (one stage over every box above ``min_confidence``).
+        metric: ``l2`` (footprint-centre distance, gate ``max_distance_ft``) or ``iou``
             (bird's-eye IoU, gate ``min_iou``).
         solver: ``hungarian`` or ``greedy``.
         motion: ``kalman`` (predict to each stamp) or ``none`` (the last box stands).
@@ -36,6 +36,15 @@ class TrackerConfig:
         max_age_s: t_max, seconds without a match before a track ends.
         min_hits: matches before a track is confirmed.
         min_length: recorded states a trajectory needs to be reported.
+        speed_prior_radius_ft: a new track starts at the mean speed of the tracks of its
+            lane (else direction) within this distance; 0: the fitted mean speed.
+        duplicate_iou: of two tracks whose footprints overlap this much the younger ends
+            (ByteTrack's duplicate removal; 1 disables).  Footprints of two vehicles never
+            overlap, so the default is the NMS threshold.
+        birth_nms_iou: a box overlapping a confirmed track by more starts no track.
+        overlap_match: (byte) a last stage matching still-unmatched confirmed tracks with
+            the high boxes they overlap by more than ``birth_nms_iou``: the NMS rule of one
+            vehicle, for boxes the L2 gate rejects (a drifted camera at a hand-off).
     """
 
     name: str = "bytetrack_l2"
@@ -52,16 +61,23 @@ class TrackerConfig:
     max_age_s: float = 2.0
     min_hits: int = 2
     min_length: int = 10
+    speed_prior_radius_ft: float = 300.0
+    duplicate_iou: float = 0.1
+    birth_nms_iou: float = 0.1
+    overlap_match: bool = True
 
     def __post_init__(self) -> None:
         for key, options in _CHOICES.items():
             if getattr(self, key) not in options:
                 raise I24Error(f"tracker {self.name}: {key} must be one of "
                                f"{', '.join(options)}, got {getattr(self, key)!r}")
-        for key in ("min_confidence", "high", "min_iou", "nms_iou", "birth_margin"):
+        for key in ("min_confidence", "high", "min_iou", "nms_iou", "birth_margin",
+                    "duplicate_iou", "birth_nms_iou"):
             if not 0.0 <= getattr(self, key) <= 1.0:
                 raise I24Error(f"tracker {self.name}: {key} must be in [0, 1], got "
                                f"{getattr(self, key)}")
+        if self.speed_prior_radius_ft < 0:
+            raise I24Error(f"tracker {self.name}: speed_prior_radius_ft must be >= 0")
         for key in ("max_distance_ft", "max_age_s"):
             if not getattr(self, key) > 0:
                 raise I24Error(f"tracker {self.name}: {key} must be > 0")

@@ -1,10 +1,11 @@
-"""The shared processor of SORT, IOUT, KIOU and ByteTrack: one Kalman bank of tracks, the
-associator chosen by :class:`~i24_track.trackers.config.TrackerConfig`.
+"""The shared processor of SORT, IOUT, KIOU, ByteTrack and the Oracle: one Kalman bank of
+tracks, the associator chosen by :class:`~i24_track.trackers.config.TrackerConfig`.
 
 Each :meth:`KalmanTracker.update` runs ``fuse`` (drop bad boxes, state-space NMS),
-``predict``, ``associate`` (ByteTrack's three stages, or one stage), ``apply`` (Kalman
-update of the matched tracks), ``spawn`` and ``prune``, the way the seed's baseline code
-shares one Kalman tracker and swaps only the association.
+``match`` (ByteTrack's three stages, or one stage; the Oracle overrides it), ``apply``
+(each matched track predicted to its box's stamp and updated), ``spawn``, ``predict``
+(everyone to the step's stamp) and ``prune``, the way the seed's baseline code shares one
+Kalman tracker and swaps only the association.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
 from i24_track.assignment import sparse_assignment
 from i24_track.kalman import KalmanBank, KalmanParams
 from i24_track.nms import nms
+from i24_track.step import Step
+from i24_track.trackers import births
 from i24_track.trackers.config import TrackerConfig
 from i24_track.trackers.gating import gated_costs
 from i24_track.trajectories import Trajectory
@@ -26,11 +29,11 @@ __all__ = ["KalmanTracker", "fuse_boxes"]
 
 _NS = 1e9
 _EMPTY = np.zeros(0, np.int64)
-_PER_TRACK = ("track_ids", "last_seen", "stamp", "hits", "direction", "cls", "conf")
+_PER_TRACK = ("track_ids", "born", "last_seen", "last_step", "stamp", "hits", "direction",
+              "cls", "conf")
 
 
-def fuse_boxes(boxes: RoadwayBoxesArray, config: TrackerConfig,
-               dropped: dict[str, int]) -> RoadwayBoxesArray:
+def fuse_boxes(step: Step, config: TrackerConfig, dropped: dict[str, int]) -> Step:
     """One step's boxes of every camera, cleaned and merged: non-finite, non-positive and
     low-confidence boxes are dropped, overlapping ones merged by state-space NMS; every drop
     is counted by reason in ``dropped``."""
@@ -38,17 +41,26 @@ def fuse_boxes(boxes: RoadwayBoxesArray, config: TrackerConfig,
         if n:
             dropped[reason] = dropped.get(reason, 0) + int(n)
 
-    finite = np.isfinite(boxes.x) & np.isfinite(boxes.y) & np.isfinite(boxes.length)
-    sized = (boxes.length > 0) & (boxes.width > 0) & (boxes.height > 0)
-    confident = boxes.confidences >= config.min_confidence
+    b = step.boxes
+    finite = np.isfinite(b.x) & np.isfinite(b.y) & np.isfinite(b.length)
+    sized = (b.length > 0) & (b.width > 0) & (b.height > 0)
+    confident = b.confidences >= config.min_confidence
     drop("nonfinite", (~finite).sum())
     drop("bad_size", (finite & ~sized).sum())
     drop("low_confidence", (finite & sized & ~confident).sum())
-    boxes = boxes.select(finite & sized & confident)
-    keep = nms(boxes.x, boxes.y, boxes.length, boxes.width, boxes.direction,
-               boxes.confidences, config.nms_iou)
-    drop("merged_by_nms", len(boxes) - len(keep))
-    return boxes.select(keep)
+    step = step.select(finite & sized & confident)
+    b = step.boxes
+    keep = nms(b.x, b.y, b.length, b.width, b.direction, b.confidences, config.nms_iou)
+    drop("merged_by_nms", len(b) - len(keep))
+    return step.select(keep)
+
+
+def _footprints(b: RoadwayBoxesArray, index: np.ndarray) -> births.Footprints:
+    return b.x[index], b.y[index], b.length[index], b.width[index], b.direction[index]
+
+
+def _measurements(b: RoadwayBoxesArray, index: np.ndarray) -> np.ndarray:
+    return np.column_stack([b.x, b.y, b.length, b.width, b.height])[index]
 
 
 class KalmanTracker:
@@ -64,142 +76,198 @@ class KalmanTracker:
     def reset(self) -> None:
         """Forget every track and count (ids continue from the injected source)."""
         self.bank = KalmanBank(self._kalman)
-        self.track_ids, self.last_seen, self.stamp, self.hits = (
-            np.zeros(0, np.int64) for _ in range(4))
+        self.track_ids, self.born, self.last_seen, self.last_step, self.stamp, self.hits = (
+            np.zeros(0, np.int64) for _ in range(6))
         self.direction = np.zeros(0, np.int8)
         self.cls = np.zeros(0, np.uint8)
         self.conf = np.zeros(0, np.float32)
         self.trajectories: dict[int, Trajectory] = {}
-        self.finished: list[Trajectory] = []
+        self.finished: dict[int, Trajectory] = {}
         self.dropped: dict[str, int] = {}
         self.last_stamp: int | None = None
+        self.steps = 0   # steps taken; ``last_step`` of a track matched in this one
 
     def _drop(self, reason: str, n: int) -> None:
         if n:
             self.dropped[reason] = self.dropped.get(reason, 0) + int(n)
 
+    def _tracks(self, index: np.ndarray) -> births.Footprints:
+        x = self.bank.x[index]
+        return x[:, 0], x[:, 1], x[:, 2], x[:, 3], self.direction[index]
+
+    @property
+    def _kalman_motion(self) -> bool:
+        return self.config.motion == "kalman"
+
     # -- steps --------------------------------------------------------------------------
-    def fuse(self, boxes: RoadwayBoxesArray) -> RoadwayBoxesArray:
+    def fuse(self, step: Step) -> Step:
         """Drop non-finite, non-positive or low-confidence boxes; merge cameras (NMS)."""
-        return fuse_boxes(boxes, self.config, self.dropped)
+        return fuse_boxes(step, self.config, self.dropped)
 
-    def predict(self, stamp_ns: int) -> None:
-        """Advance every track to ``stamp_ns`` (no-op for ``motion: none``)."""
-        if self.config.motion == "kalman":
-            self.bank.predict(np.maximum(stamp_ns - self.stamp, 0) / _NS)
-        self.stamp = np.full(len(self.stamp), stamp_ns, np.int64)
-
-    def associate(self, tracks: np.ndarray, boxes: RoadwayBoxesArray, dets: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
-        """Match track indices to box indices with the configured metric and solver."""
+    def associate(self, tracks: np.ndarray, step: Step, dets: np.ndarray,
+                  overlap: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Match track indices to box indices with the configured metric and solver, each
+        track predicted to each box's stamp (``overlap``: by IoU > ``birth_nms_iou``)."""
         if len(tracks) == 0 or len(dets) == 0:
             return _EMPTY, _EMPTY
-        x = self.bank.x[tracks]
         cfg = self.config
+        if overlap:
+            cfg = cfg.replace(metric="iou", min_iou=min(cfg.birth_nms_iou + 1e-9, 1.0))
+        ahead = (step.stamp_ns - self.stamp[tracks]) / _NS     # tracks are at their stamps
+        x, y, length, width, direction = self._tracks(tracks)
+        speed = self.bank.x[tracks, 5] if self._kalman_motion else np.zeros(len(tracks))
         i, j, cost = gated_costs(
-            (x[:, 0], x[:, 1], x[:, 2], x[:, 3], self.direction[tracks]),
-            (boxes.x[dets], boxes.y[dets], boxes.length[dets], boxes.width[dets],
-             boxes.direction[dets]), cfg.metric, cfg.max_distance_ft, cfg.min_iou)
+            (x + speed * ahead, y, length, width, direction), _footprints(step.boxes, dets),
+            cfg.metric, cfg.max_distance_ft, cfg.min_iou, speed, step.lag_s()[dets])
         r, c = sparse_assignment(i, j, cost, len(tracks), len(dets), cfg.solver)
         return tracks[r], dets[c]
 
-    def apply(self, t: np.ndarray, d: np.ndarray, boxes: RoadwayBoxesArray, stamp: int) -> None:
-        """Kalman update of tracks ``t`` with boxes ``d`` (or take the box, ``motion: none``)."""
-        meas = np.column_stack([boxes.x, boxes.y, boxes.length, boxes.width, boxes.height])[d]
-        if self.config.motion == "kalman":
+    def match(self, step: Step) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(matched tracks, their boxes, boxes left to start tracks)."""
+        b, cfg = step.boxes, self.config
+        confirmed = np.flatnonzero(self.hits >= cfg.min_hits)
+        tentative = np.flatnonzero(self.hits < cfg.min_hits)
+        every = np.arange(len(b))
+        if cfg.association == "byte":
+            high = np.flatnonzero(b.confidences >= cfg.high)
+            low = np.flatnonzero(b.confidences < cfg.high)
+            t1, d1 = self.associate(confirmed, step, high)
+            t2, d2 = self.associate(np.setdiff1d(confirmed, t1), step, low)
+            left_high = np.setdiff1d(high, d1)
+            t3, d3 = self.associate(tentative, step, left_high)
+            left_high = np.setdiff1d(left_high, d3)
+            t4, d4 = self.associate(np.setdiff1d(confirmed, np.concatenate([t1, t2])), step,
+                                    left_high if cfg.overlap_match else _EMPTY, overlap=True)
+            return (np.concatenate([t1, t2, t3, t4]), np.concatenate([d1, d2, d3, d4]),
+                    np.setdiff1d(left_high, d4))
+        t1, d1 = self.associate(confirmed, step, every)
+        t2, d2 = self.associate(tentative, step, np.setdiff1d(every, d1))
+        matched_d = np.concatenate([d1, d2])
+        return np.concatenate([t1, t2]), matched_d, np.setdiff1d(every, matched_d)
+
+    def apply(self, t: np.ndarray, d: np.ndarray, step: Step) -> None:
+        """Tracks ``t`` predicted to their boxes' stamps and updated with boxes ``d`` (or
+        given the box, ``motion: none``); their states are recorded."""
+        b, at = step.boxes, step.box_stamps_ns[d]
+        meas = _measurements(b, d)
+        if self._kalman_motion:
+            self.bank.predict((at - self.stamp[t]) / _NS, t)
             self.bank.update(t, meas)
         else:
             self.bank.x[t, :5] = meas
-        self.last_seen[t] = stamp
+        self.stamp[t] = at
+        self.last_seen[t] = at
+        self.last_step[t] = self.steps
         self.hits[t] += 1
-        self.cls[t] = boxes.classes[d]
-        self.conf[t] = boxes.confidences[d]
+        self.cls[t] = b.classes[d]
+        self.conf[t] = b.confidences[d]
+        self._record(t)
 
-    def spawn(self, boxes: RoadwayBoxesArray, dets: np.ndarray, stamp: int) -> None:
-        """New tentative tracks from unmatched, confident boxes."""
-        cfg = self.config
-        threshold = (cfg.high + cfg.birth_margin if cfg.association == "byte"
-                     else cfg.min_confidence)
-        dets = dets[boxes.confidences[dets] >= threshold]
+    def birth_candidates(self, step: Step, dets: np.ndarray) -> np.ndarray:
+        """The unmatched boxes that start tracks: confident enough (byte: ``high +
+        birth_margin``), not explained by a live track."""
+        cfg, b = self.config, step.boxes
+        threshold = cfg.high + cfg.birth_margin if cfg.association == "byte" \
+            else cfg.min_confidence
+        dets = dets[b.confidences[dets] >= threshold]
+        live = np.flatnonzero(self.hits >= cfg.min_hits)
+        return dets[~births.explained(_footprints(b, dets), self._tracks(live),
+                                      cfg.birth_nms_iou)]
+
+    def spawn(self, step: Step, dets: np.ndarray, ids: np.ndarray | None = None) -> None:
+        """New tracks (tentative until ``min_hits``) from boxes ``dets``, with ``ids`` or
+        the next ones of the id source."""
         n = len(dets)
         if n == 0:
             return
-        meas = np.column_stack([boxes.x, boxes.y, boxes.length, boxes.width, boxes.height])[dets]
-        self.bank.spawn(meas, boxes.direction[dets].astype(np.float64))
-        new_ids = np.fromiter(itertools.islice(self._ids, n), np.int64, n)
-        for name, values in (("track_ids", new_ids), ("last_seen", np.full(n, stamp)),
-                             ("stamp", np.full(n, stamp)), ("hits", np.ones(n, np.int64)),
-                             ("direction", boxes.direction[dets]),
-                             ("cls", boxes.classes[dets]), ("conf", boxes.confidences[dets])):
+        b, at = step.boxes, step.box_stamps_ns[dets]
+        live = np.flatnonzero(self.hits >= self.config.min_hits)
+        speed = births.speed_prior(_footprints(b, dets), self._tracks(live),
+                                   self.bank.x[live, 5], self.config.speed_prior_radius_ft,
+                                   self._kalman.mean_speed)
+        self.bank.spawn(_measurements(b, dets), speed, b.classes[dets])
+        if ids is None:
+            ids = np.fromiter(itertools.islice(self._ids, n), np.int64, n)
+        first = len(self.track_ids)
+        for name, values in (("track_ids", ids), ("born", at), ("last_seen", at),
+                             ("last_step", np.full(n, self.steps)), ("stamp", at),
+                             ("hits", np.ones(n, np.int64)),
+                             ("direction", b.direction[dets]), ("cls", b.classes[dets]),
+                             ("conf", b.confidences[dets])):
             setattr(self, name, np.concatenate([getattr(self, name), values]))
-        for tid, d in zip(new_ids.tolist(), dets.tolist(), strict=True):
-            self.trajectories[tid] = Trajectory(tid, int(boxes.classes[d]),
-                                                int(boxes.direction[d]))
+        for tid, d in zip(ids.tolist(), dets.tolist(), strict=True):
+            earlier = self.finished.pop(tid, None)   # an id that returns (the Oracle's)
+            self.trajectories[tid] = earlier if earlier is not None else Trajectory(
+                tid, int(b.classes[d]), int(b.direction[d]))
+        self._record(np.arange(first, first + n))
+
+    def predict(self, stamp_ns: int) -> None:
+        """Advance every track to ``stamp_ns`` (the mean stays for ``motion: none``)."""
+        if self._kalman_motion:
+            self.bank.predict(np.maximum(stamp_ns - self.stamp, 0) / _NS)
+        self.stamp = np.full(len(self.stamp), stamp_ns, np.int64)
 
     def prune(self, stamp: int) -> None:
-        """End tracks unmatched for longer than t_max, and tentative ones unmatched now."""
+        """End tracks unmatched for longer than t_max, tentative ones unmatched in this
+        step, and duplicates of older tracks (:func:`births.duplicates`)."""
         age = (stamp - self.last_seen) / _NS
         tentative = self.hits < self.config.min_hits
-        dead = (age > self.config.max_age_s + 1e-9) | (tentative & (age > 0))
+        dead = (age > self.config.max_age_s + 1e-9) | (tentative & (self.last_step < self.steps))
+        all_tracks = np.arange(len(self.track_ids))
+        dead |= births.duplicates(self._tracks(all_tracks), self.born,
+                                  self.config.duplicate_iou)
         for tid, confirmed in zip(self.track_ids[dead].tolist(), (~tentative[dead]).tolist(),
                                   strict=True):
             traj = self.trajectories.pop(tid)
             if confirmed:
-                self.finished.append(traj)
-        keep = ~dead
-        self.bank.keep(keep)
+                self.finished[tid] = traj
+        self.bank.keep(~dead)
         for name in _PER_TRACK:
-            setattr(self, name, getattr(self, name)[keep])
+            setattr(self, name, getattr(self, name)[~dead])
 
     # -- API ----------------------------------------------------------------------------
-    def update(self, boxes: RoadwayBoxesArray) -> TracksArray:
-        """One step with every camera's boxes of one time (``boxes.stamp_ns``).
+    def update(self, boxes: RoadwayBoxesArray | Step) -> TracksArray:
+        """One step: every camera's boxes of one time (a container stamped
+        ``boxes.stamp_ns``), or a :class:`Step` whose boxes carry their own stamps.
 
-        A step older than the previous one is refused (counted as ``out_of_order``); the
-        caller reorders within its latency window.
+        A step older than the previous one is refused, and so is any box older than the
+        previous step (counted as ``out_of_order``); the caller reorders within its
+        latency window.
         """
-        stamp = int(boxes.stamp_ns)
-        if self.last_stamp is not None and stamp < self.last_stamp:
-            self._drop("out_of_order", len(boxes))
-            return self.current(self.last_stamp)
+        step = boxes if isinstance(boxes, Step) else Step.of(boxes)
+        stamp = step.stamp_ns
+        if self.last_stamp is not None:
+            if stamp < self.last_stamp:
+                self._drop("out_of_order", len(step))
+                return self.current(self.last_stamp)
+            late = step.box_stamps_ns < self.last_stamp
+            self._drop("out_of_order", late.sum())
+            step = step.select(~late)
         self.last_stamp = stamp
-        boxes = self.fuse(boxes)
+        self.steps += 1
+        step = self.fuse(step)
+        matched_t, matched_d, unmatched = self.match(step)
+        self.apply(matched_t, matched_d, step)
+        self.spawn(step, self.birth_candidates(step, unmatched))
         self.predict(stamp)
-        confirmed = np.flatnonzero(self.hits >= self.config.min_hits)
-        tentative = np.flatnonzero(self.hits < self.config.min_hits)
-        if self.config.association == "byte":
-            high = np.flatnonzero(boxes.confidences >= self.config.high)
-            low = np.flatnonzero(boxes.confidences < self.config.high)
-            t1, d1 = self.associate(confirmed, boxes, high)
-            t2, d2 = self.associate(np.setdiff1d(confirmed, t1), boxes, low)
-            left_high = np.setdiff1d(high, d1)
-            t3, d3 = self.associate(tentative, boxes, left_high)
-            matched_t = np.concatenate([t1, t2, t3])
-            matched_d = np.concatenate([d1, d2, d3])
-            unmatched = np.setdiff1d(left_high, d3)
-        else:
-            t1, d1 = self.associate(confirmed, boxes, np.arange(len(boxes)))
-            t2, d2 = self.associate(tentative, boxes, np.setdiff1d(np.arange(len(boxes)), d1))
-            matched_t, matched_d = np.concatenate([t1, t2]), np.concatenate([d1, d2])
-            unmatched = np.setdiff1d(np.arange(len(boxes)), matched_d)
-        self.apply(matched_t, matched_d, boxes, stamp)
-        self.spawn(boxes, unmatched, stamp)
         self.prune(stamp)
-        self._record(stamp)
         return self.current(stamp)
 
-    def _record(self, stamp: int) -> None:
-        for k in np.flatnonzero(self.last_seen == stamp).tolist():
+    def _record(self, index: np.ndarray) -> None:
+        """Append tracks' current states (at their own stamps) to their trajectories."""
+        for k in np.asarray(index, np.int64).tolist():
             traj = self.trajectories[int(self.track_ids[k])]
-            traj.stamps.append(stamp)
+            traj.stamps.append(int(self.stamp[k]))
             traj.states.append(self.bank.x[k].copy())
             traj.cls, traj.confidence = int(self.cls[k]), float(self.conf[k])
 
     def current(self, stamp: int) -> TracksArray:
-        """Confirmed tracks at ``stamp``: CONFIRMED if matched now, else LOST (coasting)."""
+        """Confirmed tracks (their states at the last step's stamp): CONFIRMED if matched in
+        the last step, else LOST (coasting)."""
         sel = np.flatnonzero(self.hits >= self.config.min_hits)
         x = self.bank.x[sel]
-        status = np.where(self.last_seen[sel] == stamp, TrackStatus.CONFIRMED, TrackStatus.LOST)
+        status = np.where(self.last_step[sel] == self.steps, TrackStatus.CONFIRMED,
+                          TrackStatus.LOST)
         return TracksArray(stamp_ns=stamp, ids=self.track_ids[sel].astype(np.uint64),
                            x=x[:, 0], y=x[:, 1], length=x[:, 2], width=x[:, 3], height=x[:, 4],
                            speed=x[:, 5], direction=self.direction[sel], classes=self.cls[sel],
@@ -209,6 +277,7 @@ class KalmanTracker:
         """End every live track; confirmed trajectories with >= ``min_length`` states."""
         live = [self.trajectories[t] for t in
                 self.track_ids[self.hits >= self.config.min_hits].tolist()]
-        done = [t for t in self.finished + live if len(t) >= self.config.min_length]
-        self.trajectories, self.finished = {}, []
+        done = [t for t in list(self.finished.values()) + live
+                if len(t) >= self.config.min_length]
+        self.trajectories, self.finished = {}, {}
         return sorted(done, key=lambda t: t.id)

@@ -42,5 +42,5 @@ def make_tracker(name: str, *, truth: Iterable[TracksArray] | None = None,
     if name == "oracle":
         if truth is None:
             raise I24Error("the oracle tracker needs the truth tracks")
-        return OracleTracker(truth, config)
+        return OracleTracker(truth, config, kalman)
     return KalmanTracker(config, kalman, ids)
