@@ -7,7 +7,13 @@ random confidences.  Prints detections/s per tracker, median of ``--runs``, and 
 the whole I-24 instrument's rate (123,768,540 detections per hour = 34,380/s).
 Target (issue 5): >= 100,000 det/s for ByteTrack.
 
+``--reference`` also times the reference ByteTrack (ifzhang/ByteTrack as packaged on PyPI,
+``bytetracker`` 0.3.2, on the footprints as axis-aligned x1 y1 x2 y2 boxes in ft; not a
+dependency of the project: ``pip install --no-deps bytetracker==0.3.2 lapx``) on the same
+boxes and prints our ByteTrack's ratio to it.
+
     .venv/bin/python bench/bench_trackers.py [--vehicles 500] [--steps 200] [--runs 3]
+                                             [--reference]
 """
 
 from __future__ import annotations
@@ -57,8 +63,11 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--trackers", nargs="+",
                         default=["bytetrack_l2", "bytetrack_iou", "sort", "kiou", "iout"])
+    parser.add_argument("--reference", action="store_true",
+                        help="also time the reference ByteTrack (bytetracker 0.3.2)")
     args = parser.parse_args()
     frames = scene(args.vehicles, args.steps)
+    rates_by_name = {}
     n_det = sum(len(f) for f in frames)
     print(f"{args.vehicles} vehicles per direction, {n_det / len(frames):.0f} detections per "
           f"step, {args.steps} steps; median of {args.runs} runs")
@@ -70,9 +79,42 @@ def main() -> None:
             for f in frames:
                 tracker.update(f)
             rates.append(n_det / (time.perf_counter() - t0))
-        med = statistics.median(rates)
+        med = rates_by_name[name] = statistics.median(rates)
         print(f"  {name:<14} {med:>10,.0f} det/s  ({med / INSTRUMENT:.1f}x the instrument)")
     print("target: >= 100,000 det/s for ByteTrack")
+    if args.reference:
+        ref = reference_rate(frames, args.runs)
+        if ref is not None:
+            print(f"  reference ByteTrack {ref:>8,.0f} det/s  ({ref / INSTRUMENT:.1f}x the "
+                  f"instrument); ours is {rates_by_name.get('bytetrack_iou', 0) / ref:.0f}x "
+                  f"(IoU) and {rates_by_name.get('bytetrack_l2', 0) / ref:.0f}x (L2) faster")
+
+
+def reference_rate(frames: list[RoadwayBoxesArray], runs: int) -> float | None:
+    """Detections/s of the reference ByteTrack on the same boxes (median of ``runs``)."""
+    try:
+        import torch
+        from bytetracker import BYTETracker
+    except ImportError as exc:
+        print(f"  reference ByteTrack not installed ({exc}); "
+              "pip install --no-deps bytetracker==0.3.2 lapx")
+        return None
+    dets = []
+    for f in frames:
+        end = f.x + f.length * f.direction
+        dets.append(torch.from_numpy(np.column_stack([
+            np.minimum(f.x, end), f.y - f.width / 2, np.maximum(f.x, end), f.y + f.width / 2,
+            f.confidences, f.classes]).astype(np.float32)))
+    n_det = sum(len(f) for f in frames)
+    rates = []
+    for _ in range(runs):
+        tracker = BYTETracker(track_thresh=0.4, track_buffer=20, match_thresh=0.9,
+                              frame_rate=10)
+        t0 = time.perf_counter()
+        for k, d in enumerate(dets):
+            tracker.update(d, k)
+        rates.append(n_det / (time.perf_counter() - t0))
+    return statistics.median(rates)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
 # Homography drift (issue #7): 2 poles x 2 cameras, 20 minutes.  Detections and truth at
 # 10 Hz; frames only at 1 fps (every 10th step), enough for 1-minute background averages.
 # The poles lean with the sun (a slow tilt) and sway with clouds and wind (periods of
-# minutes), so the reference homographies drift by several feet.
+# minutes), so the reference homographies drift by several feet.  They lean about their
+# feet (the cameras move, and what stands above the road shifts against it), and a sound
+# wall and light poles stand beside the road with shadows that turn with the sun.
 name: drift
 duration_s: 1200.0
 fps: 10.0
@@ -25,8 +27,10 @@ drift:
   fluctuation_rad: 0.006
   fluctuation_period_s: 600.0
   reference_noise_px: 1.0
+  pivot: base
 render:
   enabled: true
   jpeg_quality: 85
   noise_sigma: 2.0
   every_n_frames: 10
+  roadside: true

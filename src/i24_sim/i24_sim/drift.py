@@ -1,11 +1,14 @@
 """Cameras over time: poles sway (the seed's "sunflower effect"), so every camera's true P(t)
 drifts from the reference calibration annotators fitted at the start.
 
-Per pole, a small world-frame rotation about the camera centre,
+Per pole, a small world-frame rotation,
 ``delta(t) = tilt_rate * t * a + fluctuation * sum_k b_k sin(2 pi t / T_k + phi_k)``
 (a, b_k random unit axes, T_k around the configured period), is shared by every camera on
-the pole.  The reference H is fitted to the true P(0)'s images of lane-marking corners plus
-pixel noise, as an annotator would.
+the pole.  With ``pivot: camera`` it turns each camera about its own centre (the road
+plane's image map stays an exact homography of the reference); with ``pivot: base`` the
+pole leans about its foot, so a camera 110 ft up also moves by 110 ft x the angle and
+objects above the road shift against it (parallax).  The reference H is fitted to the true
+P(0)'s images of lane-marking corners plus pixel noise, as an annotator would.
 """
 
 from __future__ import annotations
@@ -73,6 +76,7 @@ class DriftModel:
     def __init__(self, site: Site, cfg: DriftConfig, seed: int) -> None:
         rng = np.random.default_rng([seed, 24])
         self.cameras = {c.camera_id: c for c in site.cameras}
+        self.pivot = cfg.pivot
         self.sway: dict[int, PoleSway] = {}
         for pole in sorted({c.pole for c in site.cameras}):
             periods = cfg.fluctuation_period_s * rng.uniform(0.6, 1.6, _N_HARMONICS)
@@ -86,8 +90,12 @@ class DriftModel:
         sim: SimCamera = self.cameras[camera_id]
         rest = sim.camera
         rot = cv2.Rodrigues(self.sway[sim.pole].rotvec(t))[0]
-        r = rest.r @ rot.T  # world rotated about the camera centre
-        return PinholeCamera(rest.k, r, -r @ rest.centre, rest.width, rest.height)
+        r = rest.r @ rot.T  # the camera turned with its pole
+        centre = rest.centre
+        if self.pivot == "base":  # the pole (and its camera) leans about its foot
+            foot = np.array([centre[0], centre[1], 0.0])
+            centre = foot + rot @ (centre - foot)
+        return PinholeCamera(rest.k, r, -r @ centre, rest.width, rest.height)
 
     def p(self, camera_id: str, t: float) -> np.ndarray:
         return self.camera(camera_id, t).p

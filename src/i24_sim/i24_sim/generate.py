@@ -55,6 +55,7 @@ from i24_sim.drift import DriftModel, reference_calibration
 from i24_sim.geometry import Site, builtin_site, calibration_site
 from i24_sim.gps import gps_positions, instrumented_vehicles
 from i24_sim.render import make_texture, render_frame
+from i24_sim.roadside import make_roadside
 from i24_sim.scenario import Scenario, ScenarioError
 from i24_sim.traffic import TrafficStats, Trajectories, simulate_traffic
 from i24_sim.views import project_view
@@ -138,6 +139,8 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     t0 = time.perf_counter()
     textures = ({c.camera_id: make_texture(site, c, seed) for c in site.cameras}
                 if scenario.render.enabled else {})
+    roadsides = ({c.camera_id: make_roadside(site, c, seed) for c in site.cameras}
+                 if scenario.render.enabled and scenario.render.roadside else {})
     seconds["textures"] = time.perf_counter() - t0
     instrumented = instrumented_vehicles(traj, scenario.gps, seed)
     gps_rows = np.flatnonzero(np.isin(traj.vid, instrumented))
@@ -166,8 +169,8 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
             for ci, cam in enumerate(cams):
                 camera = drift.camera(cam.camera_id, k / scenario.fps)
                 true_p[ci, k] = camera.p
-                _write_camera_frame(writer, scenario, cam, camera, textures, traj, rows,
-                                    corners_world, stamp, seed, ci, k, counts)
+                _write_camera_frame(writer, scenario, cam, camera, (textures, roadsides),
+                                    traj, rows, corners_world, stamp, seed, ci, k, counts)
     seconds["frames"] = time.perf_counter() - t0
     reference.save(out / "calibration")
     state, _ = site.roadway.roadway_to_state(traj.x, traj.y)  # back-bottom-centre, ft
@@ -183,7 +186,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
 
 
 def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
-                        textures: dict, traj: Trajectories, rows: np.ndarray,
+                        scenery: tuple[dict, dict], traj: Trajectories, rows: np.ndarray,
                         corners_world: np.ndarray, stamp: int, seed: int, ci: int, k: int,
                         counts: dict[str, int]) -> None:
     view = project_view(camera, corners_world, traj.direction[rows], traj.x[rows], cam.extent)
@@ -203,10 +206,12 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
         confidences=view.visible))
     counts["detections"] += len(det_cls)
     counts["truth"] += len(classes)
+    textures, roadsides = scenery
     if textures and k % scenario.render.every_n_frames == 0:
         frame = render_frame(textures[cam.camera_id], camera, view.drawn_corners,
                              traj.cls[rows][view.drawn], scenario.render, rng,
-                             k / scenario.fps, phase=ci)
+                             k / scenario.fps, phase=ci,
+                             roadside=roadsides.get(cam.camera_id))
         privacy = scenario.artifacts.privacy_masks.get(cam.camera_id)
         if privacy is not None:
             cv2.fillPoly(frame, [np.round(np.array(privacy)).astype(np.int32)], (0, 0, 0))

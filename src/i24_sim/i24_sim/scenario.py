@@ -116,11 +116,14 @@ class DriftConfig:
     fluctuation_rad: float = 0.003
     fluctuation_period_s: float = 90.0
     reference_noise_px: float = 1.0
+    pivot: str = "camera"              # "camera" (turns about its centre) or "base" (leans)
 
     def validate(self) -> None:
         for name in ("tilt_rad_per_hour", "fluctuation_rad", "reference_noise_px"):
             _positive(f"drift.{name}", getattr(self, name), strict=False)
         _positive("drift.fluctuation_period_s", self.fluctuation_period_s)
+        if self.pivot not in ("camera", "base"):
+            raise ScenarioError(f"drift.pivot: must be 'camera' or 'base', got {self.pivot!r}")
 
 
 @dataclass(frozen=True)
@@ -134,6 +137,10 @@ class RenderConfig:
     illumination: float = 0.0          # relative amplitude of slow brightness changes
     illumination_period_s: float = 40.0
     every_n_frames: int = 1            # frames only every n-th step (backgrounds need 1-2 fps)
+    roadside: bool = False             # sound wall, light poles and their moving shadows
+    sun_azimuth_deg: float = 135.0     # at the start, clockwise from north
+    sun_elevation_deg: float = 45.0
+    sun_deg_per_hour: float = 15.0     # azimuth rate (Earth's rotation)
 
     def validate(self) -> None:
         if self.every_n_frames < 1:
@@ -146,6 +153,9 @@ class RenderConfig:
             raise ScenarioError(f"render.illumination: must be in [0, 1), got "
                                 f"{self.illumination}")
         _positive("render.illumination_period_s", self.illumination_period_s)
+        if not 5.0 <= self.sun_elevation_deg <= 90.0:
+            raise ScenarioError(f"render.sun_elevation_deg: must be in [5, 90], got "
+                                f"{self.sun_elevation_deg}")
 
 
 @dataclass(frozen=True)

@@ -64,6 +64,8 @@ class Step:
             stamp_ns = max(int(p.stamp_ns) for p in parts)
         stamps = np.concatenate([np.full(len(p), int(p.stamp_ns), np.int64) for p in parts]
                                 or [np.zeros(0, np.int64)])
+        if len(parts) == 1 and parts[0].stamp_ns == stamp_ns:   # nothing to merge
+            return cls(parts[0], stamps)
         return cls(merge_boxes(parts, int(stamp_ns)), stamps)
 
     @property

@@ -60,8 +60,8 @@ def test_methods_order_against_truth(drift_run: DriftRun) -> None:
     assert mean["sift"] < mean["reference"]
     assert mean["online"] <= 1.5 * mean["dynamic"]
     # regression pins (seed 0): fail on a rise of more than 0.15 ft
-    for method, pin in {"reference": 1.26, "dynamic": 0.32, "online": 0.40,
-                        "static": 0.71, "sift": 0.46}.items():
+    for method, pin in {"reference": 0.99, "dynamic": 0.26, "online": 0.36,
+                        "static": 0.58, "sift": 0.29}.items():
         assert mean[method] < pin + 0.15, (method, mean[method])
 
 

@@ -2,9 +2,9 @@
 tracks, the associator chosen by :class:`~i24_track.trackers.config.TrackerConfig`.
 
 Each :meth:`KalmanTracker.update` runs ``fuse`` (drop bad boxes, state-space NMS),
-``match`` (ByteTrack's three stages, or one stage; the Oracle overrides it), ``apply``
-(each matched track predicted to its box's stamp and updated), ``spawn``, ``predict``
-(everyone to the step's stamp) and ``prune``, the way the seed's baseline code shares one
+``predict`` (every track to the step's first box stamp), ``match`` (ByteTrack's stages, or
+one stage; the Oracle overrides it), ``apply`` (each matched track predicted on to its box's
+stamp and updated), ``spawn``, ``predict`` (everyone to the step's stamp) and ``prune``, the way the seed's baseline code shares one
 Kalman tracker and swaps only the association.
 """
 
@@ -151,7 +151,9 @@ class KalmanTracker:
         b, at = step.boxes, step.box_stamps_ns[d]
         meas = _measurements(b, d)
         if self._kalman_motion:
-            self.bank.predict((at - self.stamp[t]) / _NS, t)
+            dt = (at - self.stamp[t]) / _NS
+            if dt.any():   # unsynchronized cameras: each track to its box's stamp
+                self.bank.predict(dt, t)
             self.bank.update(t, meas)
         else:
             self.bank.x[t, :5] = meas
@@ -203,8 +205,9 @@ class KalmanTracker:
 
     def predict(self, stamp_ns: int) -> None:
         """Advance every track to ``stamp_ns`` (the mean stays for ``motion: none``)."""
-        if self._kalman_motion:
-            self.bank.predict(np.maximum(stamp_ns - self.stamp, 0) / _NS)
+        dt = np.maximum(stamp_ns - self.stamp, 0) / _NS
+        if self._kalman_motion and dt.any():
+            self.bank.predict(dt)
         self.stamp = np.full(len(self.stamp), stamp_ns, np.int64)
 
     def prune(self, stamp: int) -> None:
@@ -241,11 +244,14 @@ class KalmanTracker:
                 self._drop("out_of_order", len(step))
                 return self.current(self.last_stamp)
             late = step.box_stamps_ns < self.last_stamp
-            self._drop("out_of_order", late.sum())
-            step = step.select(~late)
+            if late.any():
+                self._drop("out_of_order", late.sum())
+                step = step.select(~late)
         self.last_stamp = stamp
         self.steps += 1
         step = self.fuse(step)
+        # everyone to the step's first box stamp: with synchronized cameras, the only predict
+        self.predict(int(step.box_stamps_ns.min()) if len(step) else stamp)
         matched_t, matched_d, unmatched = self.match(step)
         self.apply(matched_t, matched_d, step)
         self.spawn(step, self.birth_candidates(step, unmatched))
