@@ -4,8 +4,8 @@ tracks, the associator chosen by :class:`~i24_track.trackers.config.TrackerConfi
 Each :meth:`KalmanTracker.update` runs ``fuse`` (drop bad boxes, state-space NMS),
 ``predict`` (every track to the step's first box stamp), ``match`` (ByteTrack's stages, or
 one stage; the Oracle overrides it), ``apply`` (each matched track predicted on to its box's
-stamp and updated), ``spawn``, ``predict`` (everyone to the step's stamp) and ``prune``, the way the seed's baseline code shares one
-Kalman tracker and swaps only the association.
+stamp and updated), ``spawn``, ``predict`` (everyone to the step's stamp) and ``prune``,
+the way the seed's baseline code shares one Kalman tracker and swaps only the association.
 """
 
 from __future__ import annotations
