@@ -85,3 +85,24 @@ def test_parameter_range_is_declared(ros: None) -> None:
         assert desc.floating_point_range[0].to_value == 10.0
     finally:
         node.destroy_node()
+
+
+def test_tracker_steps_unsynchronized_cameras_at_each_box_stamp(ros: None) -> None:
+    from i24_track.nodes.tracker_node import TrackerNode
+
+    from ..i24_track.test_steps import position_error, unsynchronized_scene
+
+    messages, x0, speed = unsynchronized_scene(7.0)   # three cameras 0 / 33 / 66 ms apart
+    node = TrackerNode("tracker_unsynced", parameter_overrides=[
+        Parameter("tracker", value="bytetrack_l2"), Parameter("step_s", value=0.1),
+        Parameter("expected_cameras", value=3)])
+    try:
+        for m in messages:
+            node.on_boxes(to_msg(m))
+        node.flush()
+        assert node.diag.counts["steps"] == len(messages) // 3   # one step per 0.1 s
+        trajectories = node.tracker.finish()
+        assert len(trajectories) == 10
+        assert position_error(trajectories, x0, float(speed)) < 0.5
+    finally:
+        node.destroy_node()
