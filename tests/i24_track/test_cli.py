@@ -25,7 +25,7 @@ def test_track_then_eval(default_run: ScenarioRun, tmp_path: Path) -> None:
                   tmp_path / "s.json", "--plots", tmp_path / "plots")
     assert result.returncode == 0, result.stderr
     scores = json.loads((tmp_path / "s.json").read_text())
-    assert abs(scores["hota"] - 0.5046) < 0.02  # the pinned SORT score, through the CLIs
+    assert abs(scores["hota"] - 0.5113) < 0.02  # the pinned SORT score, through the CLIs
     assert scores["x_error_ft"] < 5.0
     for name in ("time_space.png", "errors.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 20_000
@@ -44,3 +44,5 @@ def test_eval_errors_are_one_line(default_run: ScenarioRun, tmp_path: Path) -> N
     assert result.returncode == 2 and "no tracks on /i24/tracks" in result.stderr
     result = _run(BIN / "i24-track", tmp_path / "none", "--out", tmp_path / "x")
     assert result.returncode == 2 and "Traceback" not in result.stderr
+    result = _run(BIN / "i24-track", default_run.bag, "--out", tmp_path / "y", "--step-s", "5")
+    assert result.returncode == 2 and "--step-s must be in [0, 1]" in result.stderr
