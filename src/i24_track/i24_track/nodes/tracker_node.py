@@ -50,10 +50,10 @@ class TrackerNode(Node):
         self.tracker = make_tracker(tracker)
         expected = declare(self, "expected_cameras", 0, "messages per stamp to wait for "
                            "(0 = learn from the stream)", (0, 10_000))
-        step = declare(self, "step_s", 0.0, "tracker step: 0 = one step per stamp "
-                       "(synchronized cameras), else the boxes of each interval, each box "
-                       "compared at its own stamp", (0.0, 1.0))
-        self.buffer = ReorderBuffer(int(window * 1e9), expected, int(round(step * 1e9)))
+        step_s = declare(self, "step_s", 0.0, "tracker step: 0 = one step per stamp "
+                         "(synchronized cameras), else the boxes of each interval, each box "
+                         "compared at its own stamp", (0.0, 1.0))
+        self.buffer = ReorderBuffer(int(window * 1e9), expected, int(round(step_s * 1e9)))
         self.window_s = window
         self.last_arrival = time.monotonic()
         self.diag = Diagnostics(self)
