@@ -38,6 +38,10 @@ def test_every_tracker_has_a_config_from_table_3() -> None:
         tracker_config("sort", max_speed=3)
     with pytest.raises(I24Error, match="metric must be one of"):
         tracker_config("sort", metric="mahalanobis")
+    with pytest.raises(I24Error, match="overlap_match must be true or false"):
+        tracker_config("bytetrack_l2", overlap_match="no")
+    with pytest.raises(I24Error, match="duplicate_iou must be in"):
+        tracker_config("sort", duplicate_iou=1.5)
 
 
 @pytest.mark.parametrize("name", ["sort", "kiou", "bytetrack_l2", "bytetrack_iou"])

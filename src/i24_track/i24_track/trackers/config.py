@@ -76,6 +76,9 @@ class TrackerConfig:
             if not 0.0 <= getattr(self, key) <= 1.0:
                 raise I24Error(f"tracker {self.name}: {key} must be in [0, 1], got "
                                f"{getattr(self, key)}")
+        if not isinstance(self.overlap_match, bool):
+            raise I24Error(f"tracker {self.name}: overlap_match must be true or false, got "
+                           f"{self.overlap_match!r}")
         if self.speed_prior_radius_ft < 0:
             raise I24Error(f"tracker {self.name}: speed_prior_radius_ft must be >= 0")
         for key in ("max_distance_ft", "max_age_s"):
