@@ -5,7 +5,7 @@ improvement updates the pin deliberately).  The detections are projected with th
 homographies while the poles sway, which is what hurts ByteTrack-L2's 10-ft gate at camera
 hand-offs (seed, Sec. 5); its overlap stage (a box the gate rejects but whose footprint
 overlaps the track's by more than the NMS threshold) recovers most of that: HOTA 0.469 ->
-0.510, level with SORT / KIOU (0.511: 0.0017 below) and above them on MOTA and IDF1.
+0.511, level with SORT / KIOU (0.0007 below) and above them on MOTA and IDF1.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ PINS = {
     "sort": (0.5113, 0.8838, 0.7545),
     "iout": (0.2835, 0.6348, 0.3796),
     "kiou": (0.5113, 0.8838, 0.7545),
-    "bytetrack_l2": (0.5096, 0.8840, 0.7597),
-    "bytetrack_iou": (0.5141, 0.8877, 0.7645),
+    "bytetrack_l2": (0.5106, 0.8845, 0.7596),
+    "bytetrack_iou": (0.5127, 0.8872, 0.7598),
     "oracle": (0.6303, 0.9767, 0.9882),
 }
 TOLERANCE = 0.02
@@ -60,7 +60,7 @@ def test_bytetrack_l2_against_the_iou_trackers(scores: dict[str, TrackScores]) -
     assert l2.hota > scores["iout"].hota
     for name in ("sort", "kiou", "iout"):
         assert l2.mota >= scores[name].mota and l2.idf1 >= scores[name].idf1, name
-        # HOTA: level, not above (0.5096 vs 0.5113); fails if ByteTrack-L2 falls behind
+        # HOTA: level, not above (0.5106 vs 0.5113); fails if ByteTrack-L2 falls behind
         assert l2.hota >= scores[name].hota - 0.005, name
 
 

@@ -78,6 +78,18 @@ def test_byte_low_score_boxes_continue_but_never_start_tracks() -> None:
     assert sort.update(boxes(2 * S, [22.0], [20.0], [0.2])).status.tolist() == [2]
 
 
+def test_byte_low_score_boxes_do_not_revive_lost_tracks() -> None:
+    # ByteTrack's second stage takes only tracks tracked in the last step (r_tracked_stracks)
+    def run(conf: float) -> list[int]:
+        trk = make_tracker("bytetrack_l2", min_length=1)
+        trk.update(boxes(0, [0.0], [20.0], [0.9]))
+        trk.update(boxes(S, [11.0], [20.0], [0.9]))
+        trk.update(boxes(2 * S, [], [], []))                               # lost
+        return trk.update(boxes(3 * S, [33.0], [20.0], [conf])).status.tolist()
+    assert run(0.2) == [2]          # a weak box does not bring it back
+    assert run(0.9) == [1]          # a confident one does (stage 1 includes lost tracks)
+
+
 def test_gate_and_direction() -> None:
     trk = make_tracker("bytetrack_l2", min_length=1)
     trk.update(boxes(0, [0.0], [20.0], [0.9]))

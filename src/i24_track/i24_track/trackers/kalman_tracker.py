@@ -132,7 +132,10 @@ class KalmanTracker:
             high = np.flatnonzero(b.confidences >= cfg.high)
             low = np.flatnonzero(b.confidences < cfg.high)
             t1, d1 = self.associate(confirmed, step, high)
-            t2, d2 = self.associate(np.setdiff1d(confirmed, t1), step, low)
+            # low boxes only continue tracks that were tracked (matched) in the last step,
+            # as ByteTrack's r_tracked_stracks: a lost track is not revived by a weak box
+            tracked = confirmed[self.last_step[confirmed] == self.steps - 1]
+            t2, d2 = self.associate(np.setdiff1d(tracked, t1), step, low)
             left_high = np.setdiff1d(high, d1)
             t3, d3 = self.associate(tentative, step, left_high)
             left_high = np.setdiff1d(left_high, d3)
