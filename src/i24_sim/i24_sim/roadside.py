@@ -70,10 +70,9 @@ def make_roadside(site: Site, cam: SimCamera, seed: int) -> Roadside:
     xs = [e[k] for e in cam.extent.values() for k in (0, 1)]
     x_lo, x_hi = min(xs) - _MARGIN_FT, max(xs) + _MARGIN_FT
     edge = 12.0 + site.lanes * site.lane_width
-    eb = 1  # roadway y is positive on the EB side by definition
     # sound wall: panels along y = edge + offset on the EB side
     px = np.arange(np.floor(x_lo / PANEL_FT) * PANEL_FT, x_hi, PANEL_FT)
-    wall_y = eb * (edge + WALL_OFFSET_FT)
+    wall_y = edge + WALL_OFFSET_FT   # roadway y is positive on the EB side
     a, _ = site.roadway.roadway_to_state(px, np.full(len(px), wall_y))
     b, _ = site.roadway.roadway_to_state(px + PANEL_FT, np.full(len(px), wall_y))
     quads = [_panels(a, b, WALL_HEIGHT_FT)]
@@ -85,7 +84,7 @@ def make_roadside(site: Site, cam: SimCamera, seed: int) -> Roadside:
     # light poles: in the median and beyond the EB shoulder, two faces each
     lx = np.arange(np.ceil(x_lo / LIGHT_POLE_EVERY_FT) * LIGHT_POLE_EVERY_FT, x_hi,
                    LIGHT_POLE_EVERY_FT)
-    for y in (0.0, eb * (edge + 6.0)):
+    for y in (0.0, edge + 6.0):
         half = LIGHT_POLE_WIDTH_FT / 2
         for dx, dy in ((half, 0.0), (0.0, half)):
             a, _ = site.roadway.roadway_to_state(lx - dx, np.full(len(lx), y - dy))
@@ -112,13 +111,14 @@ def shadow_quads(quads: np.ndarray, sun: np.ndarray) -> np.ndarray:
     return np.concatenate([quads[:, :2], ground], axis=1)
 
 
-def _image_polys(camera: PinholeCamera, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Project (K, 4, 3) points: (K, 4, 2) int32 px with 2 fractional bits, and (K,) whether
-    every corner is in front of the camera."""
+def _image_polys(camera: PinholeCamera, pts: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Project (K, 4, 3) points: (K, 4, 2) int32 px with 2 fractional bits, (K,) whether
+    every corner is in front of the camera, and (K,) the corners' mean depth (ft)."""
     pix, depth = camera.project(pts.reshape(-1, 3))
-    front = (depth.reshape(-1, 4) > 1.0).all(axis=1)
+    depth = depth.reshape(-1, 4)
     pix = np.nan_to_num(pix.reshape(-1, 4, 2), nan=-1e5).clip(-1e5, 1e5)
-    return np.round(pix * 4).astype(np.int32), front
+    return np.round(pix * 4).astype(np.int32), (depth > 1.0).all(axis=1), depth.mean(axis=1)
 
 
 def draw_roadside(frame: np.ndarray, roadside: Roadside, camera: PinholeCamera,
@@ -127,14 +127,13 @@ def draw_roadside(frame: np.ndarray, roadside: Roadside, camera: PinholeCamera,
     in; a new array."""
     out = frame.copy()
     q = roadside.quads
-    polys, front = _image_polys(camera, shadow_quads(q, sun_direction(cfg, t)))
+    polys, front, _ = _image_polys(camera, shadow_quads(q, sun_direction(cfg, t)))
     mask = np.zeros(out.shape[:2], np.uint8)
     for poly in polys[front]:
         cv2.fillConvexPoly(mask, cv2.convexHull(poly), 255, cv2.LINE_AA, 2)
     gain = 1.0 - (1.0 - SHADOW_GAIN) * mask[..., None] / 255.0
     out = (out * gain).astype(np.uint8)
-    polys, front = _image_polys(camera, q)
-    _, depth = camera.project(q.mean(axis=1))
+    polys, front, depth = _image_polys(camera, q)
     for k in np.lexsort((-depth, roadside.layers)):
         if front[k]:
             cv2.fillConvexPoly(out, polys[k], roadside.colours[k].tolist(), cv2.LINE_AA, 2)

@@ -69,6 +69,9 @@ class KalmanTracker:
     def __init__(self, config: TrackerConfig | None = None, kalman: KalmanParams | None = None,
                  ids: Iterator[int] | None = None) -> None:
         self.config = config or TrackerConfig()
+        # the overlap stage: IoU above the NMS threshold of one vehicle
+        self._overlap_config = self.config.replace(
+            metric="iou", min_iou=min(self.config.birth_nms_iou + 1e-9, 1.0))
         self._kalman = kalman or KalmanParams()
         self._ids = ids if ids is not None else itertools.count()
         self.reset()
@@ -91,7 +94,7 @@ class KalmanTracker:
         if n:
             self.dropped[reason] = self.dropped.get(reason, 0) + int(n)
 
-    def _tracks(self, index: np.ndarray) -> births.Footprints:
+    def _tracks(self, index: np.ndarray | slice) -> births.Footprints:
         x = self.bank.x[index]
         return x[:, 0], x[:, 1], x[:, 2], x[:, 3], self.direction[index]
 
@@ -110,9 +113,7 @@ class KalmanTracker:
         track predicted to each box's stamp (``overlap``: by IoU > ``birth_nms_iou``)."""
         if len(tracks) == 0 or len(dets) == 0:
             return _EMPTY, _EMPTY
-        cfg = self.config
-        if overlap:
-            cfg = cfg.replace(metric="iou", min_iou=min(cfg.birth_nms_iou + 1e-9, 1.0))
+        cfg = self._overlap_config if overlap else self.config
         ahead = (step.stamp_ns - self.stamp[tracks]) / _NS     # tracks are at their stamps
         x, y, length, width, direction = self._tracks(tracks)
         speed = self.bank.x[tracks, 5] if self._kalman_motion else np.zeros(len(tracks))
@@ -219,8 +220,7 @@ class KalmanTracker:
         age = (stamp - self.last_seen) / _NS
         tentative = self.hits < self.config.min_hits
         dead = (age > self.config.max_age_s + 1e-9) | (tentative & (self.last_step < self.steps))
-        all_tracks = np.arange(len(self.track_ids))
-        dead |= births.duplicates(self._tracks(all_tracks), self.born,
+        dead |= births.duplicates(self._tracks(slice(None)), self.born,
                                   self.config.duplicate_iou)
         for tid, confirmed in zip(self.track_ids[dead].tolist(), (~tentative[dead]).tolist(),
                                   strict=True):
