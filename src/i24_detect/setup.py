@@ -25,6 +25,7 @@ setup(
             "i24-detector = i24_detect.nodes.detector_node:main",
             "i24-train = i24_detect.train:main",
             "i24-eval-detector = i24_detect.evaluate:main",
+            "i24-detect = i24_detect.detect_bag:main",
         ],
     },
 )

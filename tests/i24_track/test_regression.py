@@ -5,7 +5,8 @@ improvement updates the pin deliberately).  The detections are projected with th
 homographies while the poles sway, which is what hurts ByteTrack-L2's 10-ft gate at camera
 hand-offs (seed, Sec. 5); its overlap stage (a box the gate rejects but whose footprint
 overlaps the track's by more than the NMS threshold) recovers most of that: HOTA 0.469 ->
-0.511, level with SORT / KIOU (0.0007 below) and above them on MOTA and IDF1.
+0.511, level with SORT / KIOU (0.0007 below) and above them on MOTA and IDF1.  On the
+shipped RetinaNet's detections of the same frames it is above them (bench_trackers_model.py).
 """
 
 from __future__ import annotations
@@ -13,20 +14,21 @@ from __future__ import annotations
 import pytest
 
 from i24_track.batch import run_tracker
-from i24_track.evaluate import TrackScores, evaluate_tracks, roadway_sequence
+from i24_track.evaluate import TrackScores, evaluate_tracks, median_sizes, roadway_sequence
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 from i24_track.trajectories import to_frames
 
 from .conftest import ScenarioRun
 
-#: (HOTA, MOTA, IDF1) on the default scenario, seed 0, frames not rendered.
+#: (HOTA, MOTA, IDF1) on the default scenario, seed 0, frames not rendered; one median
+#: size per track (the seed's protocol, as ``i24-eval``).
 PINS = {
-    "sort": (0.5113, 0.8838, 0.7545),
-    "iout": (0.2835, 0.6348, 0.3796),
-    "kiou": (0.5113, 0.8838, 0.7545),
-    "bytetrack_l2": (0.5106, 0.8845, 0.7596),
-    "bytetrack_iou": (0.5127, 0.8872, 0.7598),
-    "oracle": (0.6303, 0.9767, 0.9882),
+    "sort": (0.5116, 0.8841, 0.7547),
+    "iout": (0.2814, 0.6360, 0.3797),
+    "kiou": (0.5116, 0.8841, 0.7547),
+    "bytetrack_l2": (0.5109, 0.8850, 0.7599),
+    "bytetrack_iou": (0.5130, 0.8876, 0.7600),
+    "oracle": (0.6306, 0.9765, 0.9881),
 }
 TOLERANCE = 0.02
 
@@ -38,7 +40,7 @@ def scores(default_run: ScenarioRun) -> dict[str, TrackScores]:
     for name in TRACKER_NAMES:
         trajectories = run_tracker(make_tracker(name, truth=default_run.truth),
                                    default_run.frames)
-        tracks = to_frames(trajectories, stamps)
+        tracks = median_sizes(to_frames(trajectories, stamps))  # the seed's protocol
         out[name] = evaluate_tracks(roadway_sequence(default_run.truth, tracks,
                                                      default_run.covered))
     return out
@@ -60,7 +62,7 @@ def test_bytetrack_l2_against_the_iou_trackers(scores: dict[str, TrackScores]) -
     assert l2.hota > scores["iout"].hota
     for name in ("sort", "kiou", "iout"):
         assert l2.mota >= scores[name].mota and l2.idf1 >= scores[name].idf1, name
-        # HOTA: level, not above (0.5106 vs 0.5113); fails if ByteTrack-L2 falls behind
+        # HOTA: level, not above (0.5109 vs 0.5116); fails if ByteTrack-L2 falls behind
         assert l2.hota >= scores[name].hota - 0.005, name
 
 

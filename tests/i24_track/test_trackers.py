@@ -78,6 +78,20 @@ def test_byte_low_score_boxes_continue_but_never_start_tracks() -> None:
     assert sort.update(boxes(2 * S, [22.0], [20.0], [0.2])).status.tolist() == [2]
 
 
+def test_byte_second_stage_takes_scores_above_the_low_bound() -> None:
+    # ByteTrack's second stage: 0.1 < score < tau_high; a box at 0.08 (above sigma_high
+    # 0.01, so not dropped) continues nothing
+    def run(conf: float) -> list[int]:
+        trk = make_tracker("bytetrack_l2", min_length=1)
+        trk.update(boxes(0, [0.0], [20.0], [0.9]))
+        trk.update(boxes(S, [11.0], [20.0], [0.9]))
+        return trk.update(boxes(2 * S, [22.0], [20.0], [conf])).status.tolist()
+    assert run(0.12) == [1]
+    assert run(0.08) == [2]
+    with pytest.raises(I24Error, match="low must be in"):
+        tracker_config("bytetrack_l2", low=-0.1)
+
+
 def test_byte_low_score_boxes_do_not_revive_lost_tracks() -> None:
     # ByteTrack's second stage takes only tracks tracked in the last step (r_tracked_stracks)
     def run(conf: float) -> list[int]:

@@ -3,7 +3,7 @@
     i24-track BAG --tracker NAME --out TRACKS [--calibration DIR] [--homographies SERIES]
               [--step-s SECONDS]
     i24-eval TRACKS --truth BAG [--x-range LO HI] [--json FILE] [--plots DIR]
-    i24-bench-trackers BAG --out DIR [--trackers NAME ...]
+    i24-bench-trackers BAG --out DIR [--trackers NAME ...] [--truth BAG]
 """
 
 from __future__ import annotations
@@ -54,13 +54,15 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
 
 
 def _track(bag: Path, name: str, calibration: Path | None, homographies: Sequence[Path] = (),
-           step_s: float = 0.0) -> tuple[list[TracksArray], float, int, ProjectionStats]:
+           step_s: float = 0.0, truth: list[TracksArray] | None = None
+           ) -> tuple[list[TracksArray], float, int, ProjectionStats]:
     cal = Calibration.load(calibration or bag / "calibration")
     stats = ProjectionStats()
     records = [r for path in homographies
                for _, r in BagReader(path).arrays([HOMOGRAPHY_TOPIC])]
     frames = roadway_steps(bag, cal, stats, records, step_s)
-    truth = _truth(bag) if name == "oracle" else None
+    if name == "oracle" and truth is None:
+        truth = _truth(bag)
     t0 = time.perf_counter()
     trajectories = run_tracker(make_tracker(name, truth=truth), frames)
     seconds = time.perf_counter() - t0
@@ -143,20 +145,24 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
 
 def _cmd_bench(argv: Sequence[str] | None) -> int:
     p = argparse.ArgumentParser(prog="i24-bench-trackers", description="all trackers on one "
-                                "scenario, as a Markdown table")
+                                "scenario, as a Markdown table (one median size per track, "
+                                "as i24-eval)")
     p.add_argument("bag", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--trackers", nargs="+", default=list(TRACKER_NAMES), choices=TRACKER_NAMES)
+    p.add_argument("--truth", type=Path, help="scenario bag with the truth, where BAG holds "
+                   "only detections (i24-detect's output); default: BAG")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    truth = _truth(args.bag)
-    x_range = _covered(args.bag, None)
+    truth_bag = args.truth or args.bag
+    truth = _truth(truth_bag)
+    x_range = _covered(truth_bag, None)
     lines = ["| tracker | HOTA | DetA | AssA | MOTA | IDF1 | Recall | IDs/GT | det/s |",
              "|---|---|---|---|---|---|---|---|---|"]
     results = {}
     for name in args.trackers:
-        tracks, seconds, n_boxes, _ = _track(args.bag, name, None)
-        s = evaluate_tracks(roadway_sequence(truth, tracks, x_range))
+        tracks, seconds, n_boxes, _ = _track(args.bag, name, None, truth=truth)
+        s = evaluate_tracks(roadway_sequence(truth, median_sizes(tracks), x_range))
         results[name] = {**s.__dict__, "det_per_s": n_boxes / seconds}
         lines.append(f"| {name} | {s.hota:.3f} | {s.det_a:.3f} | {s.ass_a:.3f} | "
                      f"{s.mota:.3f} | {s.idf1:.3f} | {s.recall:.3f} | {s.ids_per_gt:.2f} | "

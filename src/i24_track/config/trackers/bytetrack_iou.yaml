@@ -6,6 +6,7 @@ solver: hungarian
 motion: kalman
 min_confidence: 0.01
 high: 0.4
+low: 0.1            # the second stage takes 0.1 < score < high (the reference ByteTrack)
 birth_margin: 0.1
 min_iou: 0.1
 nms_iou: 0.1

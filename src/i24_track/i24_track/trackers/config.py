@@ -32,6 +32,7 @@ class TrackerConfig:
         motion: ``kalman`` (predict to each stamp) or ``none`` (the last box stands).
         min_confidence: boxes below are dropped (sigma_high).
         high: the byte stages' split (tau_high); births need ``high + birth_margin``.
+        low: (byte) the second stage takes boxes with low < score < high (ByteTrack: 0.1).
         nms_iou: state-space NMS of the cameras' boxes before association.
         max_age_s: t_max, seconds without a match before a track ends.
         min_hits: matches before a track is confirmed.
@@ -54,6 +55,7 @@ class TrackerConfig:
     motion: str = "kalman"
     min_confidence: float = 0.01
     high: float = 0.4
+    low: float = 0.1
     birth_margin: float = 0.1
     max_distance_ft: float = 10.0
     min_iou: float = 0.1
@@ -71,7 +73,7 @@ class TrackerConfig:
             if getattr(self, key) not in options:
                 raise I24Error(f"tracker {self.name}: {key} must be one of "
                                f"{', '.join(options)}, got {getattr(self, key)!r}")
-        for key in ("min_confidence", "high", "min_iou", "nms_iou", "birth_margin",
+        for key in ("min_confidence", "high", "low", "min_iou", "nms_iou", "birth_margin",
                     "duplicate_iou", "birth_nms_iou"):
             if not 0.0 <= getattr(self, key) <= 1.0:
                 raise I24Error(f"tracker {self.name}: {key} must be in [0, 1], got "

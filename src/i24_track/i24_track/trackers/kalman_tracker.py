@@ -131,7 +131,7 @@ class KalmanTracker:
         every = np.arange(len(b))
         if cfg.association == "byte":
             high = np.flatnonzero(b.confidences >= cfg.high)
-            low = np.flatnonzero(b.confidences < cfg.high)
+            low = np.flatnonzero((b.confidences < cfg.high) & (b.confidences > cfg.low))
             t1, d1 = self.associate(confirmed, step, high)
             # low boxes only continue tracks that were tracked (matched) in the last step,
             # as ByteTrack's r_tracked_stracks: a lost track is not revived by a weak box
