@@ -31,6 +31,8 @@ def test_one_message_per_frame_at_its_stamp(frames_bag: Path, detections: Path) 
     reader = BagReader(detections)
     assert set(reader.topics()) == {boxes_topic(c) for c in CAMERAS}
     assert (detections / "calibration").is_dir() and (detections / "manifest.json").is_file()
+    stamps = [m.log_time_ns for m in reader.messages()]
+    assert stamps == sorted(stamps)           # batches end per camera; written in order
     for camera_id in CAMERAS:
         got = [b for _, b in reader.arrays([boxes_topic(camera_id)])]
         truth = [b for _, b in BagReader(frames_bag).arrays([truth_boxes_topic(camera_id)])]
@@ -58,7 +60,7 @@ def test_bad_input_is_one_line(frames_bag: Path, detections: Path, tmp_path: Pat
     with pytest.raises(I24Error, match="P99C01 not in"):
         detect_bag(frames_bag, tmp_path / "x", cameras=["P99C01"], progress=False)
     # a bag without frames (the detection bag itself has none)
-    with pytest.raises(I24Error, match="no decodable frames"):
+    with pytest.raises(I24Error, match="no frames on"):
         detect_bag(detections, tmp_path / "y", cameras=CAMERAS, progress=False)
     assert not (tmp_path / "y").exists()
     result = subprocess.run([str(BIN / "i24-detect"), str(frames_bag), "--out",

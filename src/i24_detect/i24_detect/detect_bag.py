@@ -13,6 +13,8 @@ of the input's ``calibration/`` and ``manifest.json``; so ``i24-track`` and
 from __future__ import annotations
 
 import argparse
+import heapq
+import itertools
 import shutil
 import sys
 from collections import Counter
@@ -55,33 +57,58 @@ def detect_bag(bag: str | Path, out: str | Path, checkpoint: str | Path = DEFAUL
         raise BagError(out, "exists already; not overwriting (remove it or choose another)")
     runners = {c: ModelRunner(checkpoint, device, score, batch) for c in cams}
     topics = {image_topic(c): c for c in cams}
-    found: list[ImageBoxesArray] = []
-
-    def keep(camera_id: str, boxes: list[FrameBoxes]) -> None:
-        found.extend(ImageBoxesArray(stamp_ns=b.stamp_ns, camera_id=camera_id,
-                                     corners=b.corners, classes=b.classes,
-                                     confidences=b.confidences) for b in boxes)
-
-    reader = BagReader(bag)
-    for raw, msg in tqdm(reader.read(list(topics)), desc="frames", unit="frame",
-                         disable=not progress):
-        camera_id = topics[raw.topic]
-        keep(camera_id, runners[camera_id].add(_stamp(msg), bytes(msg.data)))
-    for camera_id, runner in runners.items():
-        keep(camera_id, runner.flush())
+    frames = BagReader(bag).read(list(topics))
+    first = next(frames, None)
+    if first is None:
+        raise BagError(bag, f"no frames on {', '.join(sorted(topics))}; was it simulated "
+                            "with render.enabled?")
+    out_of_order = _Reorder()
+    with BagWriter(out) as writer:
+        for raw, msg in tqdm(itertools.chain([first], frames), desc="frames", unit="frame",
+                             disable=not progress):
+            camera_id = topics[raw.topic]
+            stamp = _stamp(msg)
+            out_of_order.push(camera_id, runners[camera_id].add(stamp, bytes(msg.data)))
+            # what every camera may still return is no older than its oldest waiting frame
+            waiting = [r.oldest_pending_ns for r in runners.values()]
+            out_of_order.write_before(min([stamp, *(w for w in waiting if w is not None)]),
+                                      writer)
+        for camera_id, runner in runners.items():
+            out_of_order.push(camera_id, runner.flush())
+        out_of_order.write_before(None, writer)
     counts = sum((r.counts for r in runners.values()), Counter())
     if not counts["frames_in"]:
-        raise BagError(bag, f"no decodable frames on {', '.join(sorted(topics))}; was it "
-                            "simulated with render.enabled?")
-    found.sort(key=lambda b: (b.stamp_ns, b.camera_id))   # batches end per camera
-    with BagWriter(out) as writer:
-        for boxes in found:
-            writer.write(boxes_topic(boxes.camera_id), boxes.stamp_ns, boxes)
+        shutil.rmtree(out)
+        raise BagError(bag, f"none of its {counts['frames_corrupt']} frames decodes")
     shutil.copytree(bag / "calibration", out / "calibration")
     if (bag / "manifest.json").is_file():
         shutil.copy2(bag / "manifest.json", out / "manifest.json")
-    counts["boxes"] = sum(len(b) for b in found)
+    counts["boxes"] = out_of_order.boxes
     return counts
+
+
+class _Reorder:
+    """Batches end per camera: hold their boxes until no camera can still return an older
+    frame (the bag's frames come in stamp order), then write them in stamp order."""
+
+    def __init__(self) -> None:
+        self._heap: list[tuple[int, str, int, ImageBoxesArray]] = []
+        self._pushed = itertools.count()
+        self.boxes = 0
+
+    def push(self, camera_id: str, found: list[FrameBoxes]) -> None:
+        for b in found:
+            boxes = ImageBoxesArray(stamp_ns=b.stamp_ns, camera_id=camera_id,
+                                    corners=b.corners, classes=b.classes,
+                                    confidences=b.confidences)
+            heapq.heappush(self._heap, (b.stamp_ns, camera_id, next(self._pushed), boxes))
+
+    def write_before(self, stamp_ns: int | None, writer: BagWriter) -> None:
+        """Write every held message older than ``stamp_ns`` (None: all)."""
+        while self._heap and (stamp_ns is None or self._heap[0][0] < stamp_ns):
+            _, camera_id, _, boxes = heapq.heappop(self._heap)
+            writer.write(boxes_topic(camera_id), boxes.stamp_ns, boxes)
+            self.boxes += len(boxes)
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -75,6 +75,11 @@ class ModelRunner:
         self.counts["frames_in"] += 1
         return self.flush() if len(self._pending) >= self.batch else []
 
+    @property
+    def oldest_pending_ns(self) -> int | None:
+        """Stamp of the oldest frame waiting for a full batch (None: none waits)."""
+        return self._pending[0][0] if self._pending else None
+
     def flush(self) -> list[FrameBoxes]:
         """Detect the frames waiting for a full batch."""
         if not self._pending:
