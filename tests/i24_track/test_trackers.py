@@ -90,6 +90,9 @@ def test_byte_second_stage_takes_scores_above_the_low_bound() -> None:
     assert run(0.08) == [2]
     with pytest.raises(I24Error, match="low must be in"):
         tracker_config("bytetrack_l2", low=-0.1)
+    with pytest.raises(I24Error, match="low must be below high"):
+        tracker_config("bytetrack_l2", low=0.5)
+    assert tracker_config("sort", low=0.5).low == 0.5      # single-stage: not used
 
 
 def test_byte_low_score_boxes_do_not_revive_lost_tracks() -> None:

@@ -78,6 +78,9 @@ class TrackerConfig:
             if not 0.0 <= getattr(self, key) <= 1.0:
                 raise I24Error(f"tracker {self.name}: {key} must be in [0, 1], got "
                                f"{getattr(self, key)}")
+        if self.association == "byte" and not self.low < self.high:
+            raise I24Error(f"tracker {self.name}: low must be below high (the second stage "
+                           f"takes low < score < high), got low {self.low}, high {self.high}")
         if not isinstance(self.overlap_match, bool):
             raise I24Error(f"tracker {self.name}: overlap_match must be true or false, got "
                            f"{self.overlap_match!r}")
