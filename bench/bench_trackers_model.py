@@ -26,7 +26,7 @@ from i24_msgs_py.topics import TRUTH_TOPIC
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.batch import roadway_steps, run_tracker
-from i24_track.evaluate import TrackScores, evaluate_tracks, median_sizes, roadway_sequence
+from i24_track.evaluate import TrackScores, score_tracks
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 from i24_track.trajectories import to_frames
 
@@ -42,7 +42,7 @@ def score_set(detections: Path, truth: list, x_range: tuple[float, float]
     out = {}
     for name in TRACKER_NAMES:
         tracks = to_frames(run_tracker(make_tracker(name, truth=truth), steps), stamps)
-        out[name] = evaluate_tracks(roadway_sequence(truth, median_sizes(tracks), x_range))
+        out[name] = score_tracks(truth, tracks, x_range)
     return out
 
 

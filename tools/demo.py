@@ -123,7 +123,7 @@ def step_track(cal: Calibration) -> None:
     from i24_msgs_py.bag import BagWriter
     from i24_msgs_py.topics import TRACKS_TOPIC
     from i24_track.batch import roadway_steps, run_tracker
-    from i24_track.evaluate import evaluate_tracks, median_sizes, roadway_sequence
+    from i24_track.evaluate import score_tracks
     from i24_track.trackers import TRACKER_NAMES, make_tracker
     from i24_track.trajectories import to_frames
 
@@ -145,8 +145,7 @@ def step_track(cal: Calibration) -> None:
         with BagWriter(path) as writer:
             for frame in tracks:
                 writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
-        # one median size per track: the seed's protocol, as i24-eval
-        scores = evaluate_tracks(roadway_sequence(truth, median_sizes(tracks), covered))
+        scores = score_tracks(truth, tracks, covered)   # the seed's protocol, as i24-eval
         print(f"  {name:<14} {scores.row()}  ({rate:,.0f} boxes/s, {len(trajectories)} tracks)")
 
 

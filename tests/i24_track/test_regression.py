@@ -14,7 +14,7 @@ from __future__ import annotations
 import pytest
 
 from i24_track.batch import run_tracker
-from i24_track.evaluate import TrackScores, evaluate_tracks, median_sizes, roadway_sequence
+from i24_track.evaluate import TrackScores, score_tracks
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 from i24_track.trajectories import to_frames
 
@@ -40,9 +40,8 @@ def scores(default_run: ScenarioRun) -> dict[str, TrackScores]:
     for name in TRACKER_NAMES:
         trajectories = run_tracker(make_tracker(name, truth=default_run.truth),
                                    default_run.frames)
-        tracks = median_sizes(to_frames(trajectories, stamps))  # the seed's protocol
-        out[name] = evaluate_tracks(roadway_sequence(default_run.truth, tracks,
-                                                     default_run.covered))
+        out[name] = score_tracks(default_run.truth, to_frames(trajectories, stamps),
+                                 default_run.covered)   # the seed's protocol
     return out
 
 

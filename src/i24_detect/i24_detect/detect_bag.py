@@ -29,17 +29,11 @@ from i24_detect.model_runner import DEFAULT_CHECKPOINT, FrameBoxes, ModelRunner
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cli import run_cli
+from i24_msgs_py.convert import stamp_to_ns
 from i24_msgs_py.errors import BagError, I24Error
 from i24_msgs_py.topics import boxes_topic, image_topic
 
 __all__ = ["detect_bag", "main"]
-
-_NS = 1_000_000_000
-
-
-def _stamp(msg) -> int:
-    return int(msg.header.stamp.sec) * _NS + int(msg.header.stamp.nanosec)
-
 
 def detect_bag(bag: str | Path, out: str | Path, checkpoint: str | Path = DEFAULT_CHECKPOINT,
                cameras: Sequence[str] | None = None, score: float = DEFAULT_SCORE,
@@ -67,7 +61,7 @@ def detect_bag(bag: str | Path, out: str | Path, checkpoint: str | Path = DEFAUL
         for raw, msg in tqdm(itertools.chain([first], frames), desc="frames", unit="frame",
                              disable=not progress):
             camera_id = topics[raw.topic]
-            stamp = _stamp(msg)
+            stamp = stamp_to_ns(msg.header.stamp)
             out_of_order.push(camera_id, runners[camera_id].add(stamp, bytes(msg.data)))
             # what every camera may still return is no older than its oldest waiting frame
             waiting = [r.oldest_pending_ns for r in runners.values()]

@@ -26,6 +26,7 @@ from i24_track.evaluate import (
     evaluate_tracks,
     median_sizes,
     roadway_sequence,
+    score_tracks,
     trajectory_errors,
 )
 from i24_track.plots import error_plot, time_space_plot
@@ -162,7 +163,7 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     results = {}
     for name in args.trackers:
         tracks, seconds, n_boxes, _ = _track(args.bag, name, None, truth=truth)
-        s = evaluate_tracks(roadway_sequence(truth, median_sizes(tracks), x_range))
+        s = score_tracks(truth, tracks, x_range)
         results[name] = {**s.__dict__, "det_per_s": n_boxes / seconds}
         lines.append(f"| {name} | {s.hota:.3f} | {s.det_a:.3f} | {s.ass_a:.3f} | "
                      f"{s.mota:.3f} | {s.idf1:.3f} | {s.recall:.3f} | {s.ids_per_gt:.2f} | "

@@ -15,7 +15,7 @@ from i24_track.detection_eval import LAX_IOU
 from i24_track.iou import intervals, pairwise_iou_sparse
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
 
-__all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "roadway_sequence"]
+__all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "roadway_sequence", "score_tracks"]
 
 
 def _iv(t: TracksArray, sel: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -94,6 +94,13 @@ def evaluate_tracks(seq: EvalSequence, threshold: float = LAX_IOU) -> TrackScore
         if len(both) else 0.0
     return TrackScores(h["hota"], h["det_a"], h["ass_a"], c.mota, i.idf1, c.recall,
                        c.precision, float(ids_per_gt))
+
+
+def score_tracks(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
+                 x_range: tuple[float, float]) -> TrackScores:
+    """The seed's protocol (App. 6.1) in one call: one median size per track, truth clipped
+    to ``x_range``, then :func:`evaluate_tracks`."""
+    return evaluate_tracks(roadway_sequence(truth, median_sizes(tracks), x_range))
 
 
 @dataclass(frozen=True)
