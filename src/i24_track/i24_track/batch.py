@@ -14,13 +14,13 @@ from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
 from i24_msgs_py.arrays import HomographyRecord, ImageBoxesArray, RoadwayBoxesArray
 from i24_msgs_py.bag import BagReader
-from i24_msgs_py.topics import boxes_topic
+from i24_msgs_py.topics import ROADWAY_BOXES_TOPIC, boxes_topic
 from i24_track.projection import ProjectionStats, TimedCalibration, project_image_frames
 from i24_track.step import Step, group_steps
 from i24_track.trackers import KalmanTracker
 from i24_track.trajectories import Trajectory
 
-__all__ = ["roadway_steps", "run_tracker"]
+__all__ = ["has_roadway_detections", "roadway_detection_steps", "roadway_steps", "run_tracker"]
 
 _BATCH_MESSAGES = 20_000   # frames held before they are projected together
 _Pending = dict[int, tuple[Calibration, list[int], list[ImageBoxesArray]]]
@@ -62,6 +62,23 @@ def roadway_steps(bag: str | Path, calibration: Calibration,
             _project_pending(pending, parts, stats)
     _project_pending(pending, parts, stats)
     return group_steps([p for p in parts if p is not None], int(round(step_s * 1e9)))
+
+
+def has_roadway_detections(bag: str | Path) -> bool:
+    """True if the bag holds fused roadway detections (``/i24/roadway/boxes``), as an
+    imported I-24 Video detection set does."""
+    return ROADWAY_BOXES_TOPIC in BagReader(bag).topics()
+
+
+def roadway_detection_steps(bag: str | Path, step_s: float = 0.0,
+                            progress: bool = False) -> list[Step]:
+    """A bag's roadway detections (already in roadway coordinates: nothing to project)
+    grouped into tracker steps as :func:`roadway_steps` does."""
+    reader = BagReader(bag)
+    total = reader.message_counts().get(ROADWAY_BOXES_TOPIC)
+    frames = [boxes for _, boxes in tqdm(reader.arrays([ROADWAY_BOXES_TOPIC]), total=total,
+                                         desc="reading", unit="msg", disable=not progress)]
+    return group_steps(frames, int(round(step_s * 1e9)))
 
 
 def _project_pending(pending: _Pending, parts: list[RoadwayBoxesArray | None],

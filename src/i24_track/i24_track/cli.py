@@ -2,7 +2,8 @@
 
     i24-track BAG --tracker NAME --out TRACKS [--calibration DIR] [--homographies SERIES]
               [--step-s SECONDS] [--quiet]
-    i24-eval TRACKS --truth BAG [--x-range LO HI] [--json FILE] [--plots DIR]
+    i24-eval TRACKS (--truth BAG | --gps BAG) [--detections BAG] [--x-range LO HI]
+             [--json FILE] [--plots DIR] [--allow-truncated] [--drop-nonfinite] [--force]
     i24-bench-trackers BAG --out DIR [--trackers NAME ...] [--truth BAG] [--quiet]
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -20,8 +22,21 @@ from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
-from i24_track.batch import roadway_steps, run_tracker
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC
+from i24_track.batch import (
+    has_roadway_detections,
+    roadway_detection_steps,
+    roadway_steps,
+    run_tracker,
+)
+from i24_track.eval_inputs import (
+    check_same_scenario,
+    detections_time_range,
+    gps_topic_or_truth,
+    load_tracks,
+    load_truth,
+    write_source,
+)
 from i24_track.evaluate import (
     evaluate_tracks,
     median_sizes,
@@ -31,18 +46,12 @@ from i24_track.evaluate import (
 )
 from i24_track.plots import error_plot, time_space_plot
 from i24_track.projection import ProjectionStats
+from i24_track.protocol import GpsProtocol, frames_time_range, score_gps, scored_range
 from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 from i24_track.trajectories import to_frames
 
 __all__ = ["main_bench", "main_eval", "main_track"]
-
-
-def _truth(bag: Path) -> list[TracksArray]:
-    truth = [t for _, t in BagReader(bag).arrays([TRUTH_TOPIC])]
-    if not truth:
-        raise I24Error(f"{bag}: no truth on {TRUTH_TOPIC}")
-    return truth
 
 
 def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]:
@@ -57,9 +66,15 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
 
 def _steps(bag: Path, calibration: Path | None, homographies: Sequence[Path] = (),
            step_s: float = 0.0, progress: bool = True) -> tuple[list[Step], ProjectionStats]:
-    """The bag's detections projected to roadway steps (what every tracker then runs on)."""
-    cal = Calibration.load(calibration or bag / "calibration")
+    """The bag's detections as roadway steps (what every tracker then runs on): per-camera
+    image boxes projected with the calibration, or fused roadway boxes as they are."""
     stats = ProjectionStats()
+    if calibration is None and has_roadway_detections(bag):
+        if homographies:
+            raise I24Error(f"{bag}: holds roadway detections already; --homographies applies "
+                           "to per-camera image boxes only")
+        return roadway_detection_steps(bag, step_s, progress), stats
+    cal = Calibration.load(calibration or bag / "calibration")
     records = [r for path in homographies
                for _, r in BagReader(path).arrays([HOMOGRAPHY_TOPIC])]
     return roadway_steps(bag, cal, stats, records, step_s, progress), stats
@@ -101,9 +116,10 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
         raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
     steps, stats = _steps(args.bag, args.calibration, args.homographies, args.step_s,
                           progress=not args.quiet)
-    truth = _truth(args.bag) if args.tracker == "oracle" else None
+    truth = load_truth(args.bag) if args.tracker == "oracle" else None
     tracks, seconds, n_boxes = _track(steps, args.tracker, truth, progress=not args.quiet)
     _write_tracks(args.out, tracks)
+    write_source(args.out, args.bag, {"tracker": args.tracker})
     ids = {int(i) for t in tracks for i in t.ids}
     print(f"i24-track: {args.tracker}: {n_boxes} boxes ({stats.dropped or 'none'} dropped in "
           f"projection) -> {len(ids)} tracks in {seconds:.1f} s ({n_boxes / seconds:,.0f} "
@@ -111,37 +127,73 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
     return 0
 
 
-def _cmd_eval(argv: Sequence[str] | None) -> int:
+def _eval_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="i24-eval", description="tracks vs truth: HOTA, CLEAR, "
-                                "IDF1, trajectory errors")
+                                "IDF1, ID switches, trajectory errors")
     p.add_argument("tracks", type=Path)
-    p.add_argument("--truth", type=Path, required=True, help="scenario bag with the truth")
+    truth = p.add_mutually_exclusive_group(required=True)
+    truth.add_argument("--truth", type=Path, help="scenario bag with the exact truth")
+    truth.add_argument("--gps", type=Path, help="bag with GPS truth on /i24/gps/tracks (a "
+                       "simulated scenario, or i24-i24v import's gps/): the seed's App. 6.1 "
+                       "protocol (0.1 s grid, interpolation, unlabeled states not scored)")
+    p.add_argument("--detections", type=Path, help="bag of the detections the tracks were "
+                   "made from (the scored time range is the truth's within theirs; default: "
+                   "the truth bag)")
     p.add_argument("--x-range", type=float, nargs=2, metavar=("LO", "HI"))
     p.add_argument("--json", type=Path)
     p.add_argument("--plots", type=Path, help="folder for time_space.png and errors.png")
     p.add_argument("--no-median-size", action="store_true",
                    help="keep each step's sizes (default: one median l, w, h per track)")
-    args = p.parse_args(argv)
-    tracks = [t for _, t in BagReader(args.tracks).arrays([TRACKS_TOPIC])]
-    if not tracks:
-        raise I24Error(f"{args.tracks}: no tracks on {TRACKS_TOPIC}")
-    if not args.no_median_size:
-        tracks = median_sizes(tracks)
-    truth = _truth(args.truth)
-    x_range = _covered(args.truth, args.x_range)
-    overlap = {t.stamp_ns for t in truth} & {t.stamp_ns for t in tracks}
-    if not overlap:
-        raise I24Error(f"{args.tracks} and {args.truth} share no time stamps")
-    truth = [t for t in truth if min(overlap) <= t.stamp_ns <= max(overlap)]
-    scores = evaluate_tracks(roadway_sequence(truth, tracks, x_range))
+    p.add_argument("--allow-truncated", action="store_true",
+                   help="score a tracks bag that was cut short (default: refused)")
+    p.add_argument("--drop-nonfinite", action="store_true",
+                   help="drop (and count) NaN / inf track states instead of refusing the bag")
+    p.add_argument("--force", action="store_true",
+                   help="score against truth of another scenario than the tracks' detections")
+    return p
+
+
+def _strict_json(doc: dict[str, object]) -> str:
+    """JSON without NaN / inf (as null), so any JSON parser reads it."""
+    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+             for k, v in doc.items()}
+    return json.dumps(clean, indent=1, allow_nan=False)
+
+
+def _cmd_eval(argv: Sequence[str] | None) -> int:
+    args = _eval_parser().parse_args(argv)
+    truth_bag = args.truth or args.gps
+    check_same_scenario(args.tracks, truth_bag, args.force)
+    loaded = load_tracks(args.tracks, allow_truncated=args.allow_truncated,
+                         drop_nonfinite=args.drop_nonfinite)
+    for problem in loaded.problems:
+        print(f"i24-eval: warning: {problem}", file=sys.stderr)
+    truth = load_truth(args.gps, gps_topic_or_truth(args.gps)) if args.gps else \
+        load_truth(args.truth)
+    det_range = detections_time_range(args.detections or truth_bag)
+    x_range = _covered(truth_bag, args.x_range)
+    if args.gps:
+        protocol = GpsProtocol(x_range=x_range, median_size=not args.no_median_size)
+        scores, truth, tracks = score_gps(truth, loaded.frames, det_range, protocol)
+    else:
+        tracks = loaded.frames if args.no_median_size else median_sizes(loaded.frames)
+        truth_range = frames_time_range(truth) or (truth[0].stamp_ns, truth[-1].stamp_ns)
+        lo, hi = scored_range(truth_range, det_range)
+        truth = [t for t in truth if lo <= t.stamp_ns <= hi]
+        scores = evaluate_tracks(roadway_sequence(truth, tracks, x_range))
     errors, per_vehicle = trajectory_errors(truth, tracks, x_range)
-    print(f"x in {x_range} ft, {len(truth)} steps: {scores.row()}")
+    dropped = f", {loaded.dropped_nonfinite} non-finite states dropped" \
+        if loaded.dropped_nonfinite else ""
+    print(f"x in {x_range} ft, {len(truth)} steps{dropped}: {scores.row()}")
     print(f"matched pairs {errors.pairs}: mean |x| {errors.x:.2f} ft, |y| {errors.y:.2f} ft, "
           f"|speed| {errors.speed:.2f} ft/s")
     if args.json:
-        args.json.write_text(json.dumps({**scores.__dict__, "x_error_ft": errors.x,
-                                         "y_error_ft": errors.y,
-                                         "speed_error_ft_s": errors.speed}, indent=1))
+        args.json.write_text(_strict_json({
+            **scores.__dict__, "x_error_ft": errors.x, "y_error_ft": errors.y,
+            "speed_error_ft_s": errors.speed, "steps": len(truth),
+            "protocol": "gps" if args.gps else "truth",
+            "dropped_nonfinite": loaded.dropped_nonfinite,
+            "truncated": bool(loaded.problems)}))
     if args.plots:
         args.plots.mkdir(parents=True, exist_ok=True)
         time_space_plot(truth, tracks, x_range, args.plots / "time_space.png",
@@ -164,10 +216,10 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     truth_bag = args.truth or args.bag
-    truth = _truth(truth_bag)
+    truth = load_truth(truth_bag)
     x_range = _covered(truth_bag, None)
-    lines = ["| tracker | HOTA | DetA | AssA | MOTA | IDF1 | Recall | IDs/GT | det/s |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| tracker | HOTA | DetA | AssA | MOTA | IDF1 | Recall | IDs/GT | IDsw | det/s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     results = {}
     steps, _ = _steps(args.bag, None, progress=not args.quiet)   # once, for every tracker
     for name in args.trackers:
@@ -176,6 +228,7 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
         results[name] = {**s.__dict__, "det_per_s": n_boxes / seconds}
         lines.append(f"| {name} | {s.hota:.3f} | {s.det_a:.3f} | {s.ass_a:.3f} | "
                      f"{s.mota:.3f} | {s.idf1:.3f} | {s.recall:.3f} | {s.ids_per_gt:.2f} | "
+                     f"{s.idsw} | "
                      f"{n_boxes / seconds:,.0f} |")
     table = "\n".join(lines)
     (args.out / "trackers.md").write_text(table + "\n")

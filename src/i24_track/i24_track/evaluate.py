@@ -15,7 +15,8 @@ from i24_track.detection_eval import LAX_IOU
 from i24_track.iou import intervals, pairwise_iou_sparse
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
 
-__all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "roadway_sequence", "score_tracks"]
+__all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "median_sizes", "recall_per_gt",
+           "roadway_sequence", "score_tracks"]
 
 
 def _iv(t: TracksArray, sel: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -74,11 +75,31 @@ class TrackScores:
     recall: float
     precision: float
     ids_per_gt: float
+    idsw: int = 0
+    recall_per_gt: float = 0.0
 
     def row(self) -> str:
         return (f"HOTA {self.hota:.3f}  DetA {self.det_a:.3f}  AssA {self.ass_a:.3f}  "
                 f"MOTA {self.mota:.3f}  IDF1 {self.idf1:.3f}  Recall {self.recall:.3f}  "
-                f"Precision {self.precision:.3f}  IDs/GT {self.ids_per_gt:.2f}")
+                f"Precision {self.precision:.3f}  IDs/GT {self.ids_per_gt:.2f}  "
+                f"IDsw {self.idsw}  Recall/GT {self.recall_per_gt:.3f}")
+
+
+def recall_per_gt(seq: EvalSequence, threshold: float = LAX_IOU) -> float:
+    """Mean over truth objects of the fraction of their instants matched (Hungarian, IoU >=
+    ``threshold``): the benchmark's per-GPS-object recall."""
+    matched = []
+    for g, t, (r, c, s) in zip(seq.gt_ids, seq.tracker_ids, seq.pairs, strict=True):
+        ok = s >= threshold
+        rows, _ = sparse_assignment(r[ok], c[ok], 1.0 - s[ok], len(g), len(t))
+        matched.append(g[rows])
+    every = np.concatenate([np.asarray(g, np.int64) for g in seq.gt_ids] or [np.zeros(0)])
+    if not len(every):
+        return 0.0
+    ids, total = np.unique(every, return_counts=True)
+    hits = np.concatenate(matched).astype(np.int64)
+    hit = np.bincount(np.searchsorted(ids, hits), minlength=len(ids))
+    return float(np.mean(hit / total))
 
 
 def evaluate_tracks(seq: EvalSequence, threshold: float = LAX_IOU) -> TrackScores:
@@ -93,7 +114,7 @@ def evaluate_tracks(seq: EvalSequence, threshold: float = LAX_IOU) -> TrackScore
     ids_per_gt = float(np.bincount(both[:, 0]).sum() / len(np.unique(both[:, 0]))) \
         if len(both) else 0.0
     return TrackScores(h["hota"], h["det_a"], h["ass_a"], c.mota, i.idf1, c.recall,
-                       c.precision, float(ids_per_gt))
+                       c.precision, float(ids_per_gt), c.idsw, recall_per_gt(seq, threshold))
 
 
 def score_tracks(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
