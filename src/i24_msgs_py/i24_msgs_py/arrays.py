@@ -204,8 +204,8 @@ class RoadwayBoxesArray(_Columns):
 
     def __post_init__(self) -> None:
         self._validate_columns()
-        ids = self.camera_ids
-        if not all(isinstance(c, str) for c in ids):
+        ids = self.camera_ids.tolist()
+        if set(map(type, ids)) - {str} and not all(isinstance(c, str) for c in ids):
             raise FieldError("RoadwayBoxes.camera_ids", "entries must be str")
 
 

@@ -22,6 +22,8 @@ from rosbags.rosbag2.errors import WriterError
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
+from i24_msgs_py.arrays import RoadwayBoxesArray
+from i24_msgs_py.cdr import encode_roadway_boxes
 from i24_msgs_py.convert import MSG_TYPES, TypestoreBackend, from_msg, to_msg
 from i24_msgs_py.errors import BagError, I24Error, UnknownTypeError
 from i24_msgs_py.mcap_stream import McapChannel, McapMessage, McapSchema, McapStream
@@ -94,6 +96,12 @@ class BagWriter:
 
         The topic is declared on first use, with the container's message type or ``msgtype``.
         """
+        if type(message) is RoadwayBoxesArray:
+            data = encode_roadway_boxes(message)      # the vectorized path
+            if data is not None:
+                self.add_topic(topic, MSG_TYPES[RoadwayBoxesArray])
+                self.write_raw(topic, log_time_ns, data)
+                return
         if type(message) in MSG_TYPES:
             msgtype = MSG_TYPES[type(message)]
             message = to_msg(message, self._backend)

@@ -1,4 +1,5 @@
-"""A numpy fast path from raw CDR bytes to an ImageBoxesArray (no message objects).
+"""Numpy fast paths between raw CDR bytes and containers (no message objects): decoding
+ImageBoxes, encoding RoadwayBoxes.
 
 Raw subscriptions (``raw=True``) hand over the serialized bytes; decoding them here skips
 rclpy's construction of a Python message (one ``array.array`` per field), which is most of
@@ -12,10 +13,46 @@ from __future__ import annotations
 
 import numpy as np
 
-from i24_msgs_py.arrays import ImageBoxesArray
+from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
 from i24_msgs_py.errors import FieldError
 
-__all__ = ["decode_image_boxes"]
+__all__ = ["decode_image_boxes", "encode_roadway_boxes"]
+
+_NS = 1_000_000_000
+_ROADWAY_ARRAYS = (("x", "<f8"), ("y", "<f4"), ("length", "<f4"), ("width", "<f4"),
+                   ("height", "<f4"), ("direction", "i1"), ("classes", "u1"),
+                   ("confidences", "<f4"))
+
+
+def _cdr_string(text: str) -> bytes:
+    """A CDR string (uint32 length with the NUL, bytes, NUL), padded to 4 bytes."""
+    raw = text.encode() + b"\x00"
+    return np.uint32(len(raw)).astype("<u4").tobytes() + raw + b"\x00" * (-len(raw) % 4)
+
+
+def encode_roadway_boxes(boxes: RoadwayBoxesArray, frame_id: str = "roadway") -> bytes | None:
+    """``i24_msgs/msg/RoadwayBoxes`` as little-endian CDR bytes, built from the arrays at
+    once (rosbags' serializer spends most of its time on ``string[] camera_ids``).
+
+    Returns None where the camera ids are not all the same (the caller then serializes the
+    usual way)."""
+    ids = boxes.camera_ids
+    if len(set(ids.tolist())) > 1:
+        return None
+    out = bytearray(b"\x00\x01\x00\x00")
+    sec, nanosec = divmod(int(boxes.stamp_ns), _NS)
+    out += np.array([sec], "<i4").tobytes() + np.array([nanosec], "<u4").tobytes()
+    out += _cdr_string(frame_id)
+    n = len(boxes)
+    out += np.array([n], "<u4").tobytes() + (_cdr_string(str(ids[0])) * n if n else b"")
+    for name, dtype in _ROADWAY_ARRAYS:
+        out += b"\x00" * (-(len(out) - 4) % 4)
+        out += np.array([n], "<u4").tobytes()
+        item = np.dtype(dtype).itemsize
+        if n and item > 4:
+            out += b"\x00" * (-(len(out) - 4) % item)
+        out += np.ascontiguousarray(getattr(boxes, name), dtype).tobytes()
+    return bytes(out)
 
 
 def decode_image_boxes(data: bytes | memoryview) -> ImageBoxesArray:

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from i24_msgs_py.cli import run_cli
+from i24_msgs_py.errors import I24Error
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 
@@ -22,6 +23,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, help="override duration_s")
     p.add_argument("--no-render", action="store_true", help="skip the camera frames")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--export-i24v", type=Path, metavar="DIR",
+                   help="also write the scenario in the I-24 Video release's layout (videos, "
+                        "homographies, detections, GPS, redactions) into DIR")
     return p
 
 
@@ -33,11 +37,20 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.no_render:
         overrides["render"] = {"enabled": False}
     scenario = load_scenario(args.scenario, **overrides)
+    if args.export_i24v is not None and args.export_i24v.exists():
+        raise I24Error(f"{args.export_i24v}: exists already; not overwriting")
     result = generate(scenario, args.seed, args.out, progress=not args.quiet)
     secs = ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
     print(f"i24-sim: wrote {result.path}: {result.frames} frames x {result.cameras} cameras, "
           f"{result.detections} detections, {result.truth_boxes} truth boxes, "
           f"{result.traffic.vehicles} vehicles ({secs})")
+    if args.export_i24v is not None:
+        from i24_i24v.release_writer import write_release
+
+        w = write_release(args.out, args.export_i24v, progress=not args.quiet)
+        print(f"i24-sim: wrote the release layout {args.export_i24v}: {w.sides} sides, "
+              f"{w.detections} detections, {w.gps_rows} GPS states, {w.videos} videos "
+              f"({w.frames} frames); import it with --time-origin-ns {w.origin_ns}")
     return 0
 
 

@@ -58,9 +58,10 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
     if override:
         return float(override[0]), float(override[1])
     manifest = bag / "manifest.json"
-    if manifest.is_file():
-        lo, hi = json.loads(manifest.read_text())["covered_x_ft"]
-        return float(lo), float(hi)
+    covered = json.loads(manifest.read_text()).get("covered_x_ft") if manifest.is_file() \
+        else None
+    if covered:
+        return float(covered[0]), float(covered[1])
     return 0.0, 23_000.0  # the seed's evaluation range
 
 

@@ -116,6 +116,11 @@ def detections_time_range(path: str | Path) -> tuple[int, int]:
     topics = [t for t in reader.topics()
               if (t.endswith("/boxes_image") and "/truth/" not in t) or t == ROADWAY_BOXES_TOPIC]
     stamps = [boxes.stamp_ns for _, boxes in reader.arrays(topics) if len(boxes)]
+    manifest = path / "manifest.json"
+    if not stamps and manifest.is_file():     # an imported truth names its detections' range
+        span = json.loads(manifest.read_text()).get("detections_range_ns")
+        if span:
+            return int(span[0]), int(span[1])
     if not stamps:
         raise I24Error(f"{path}: no detections (per-camera boxes_image or "
                        f"{ROADWAY_BOXES_TOPIC}) to take the scored time range from")

@@ -116,9 +116,11 @@ def decode_counted(msg: Any, diag: Diagnostics) -> Any | None:
 
 
 def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None = None,
-             on_shutdown: Callable[[Node], None] | None = None) -> int:
+             on_shutdown: Callable[[Node], None] | None = None,
+             done: Callable[[Node], bool] | None = None) -> int:
     """Init rclpy with ``argv`` (``--ros-args`` included), build the node, spin until SIGINT or
-    SIGTERM, call ``on_shutdown``, shut down.  A bad parameter exits 2 with one line."""
+    SIGTERM (or until ``done(node)``, for a node that ends by itself), call ``on_shutdown``,
+    shut down.  A bad parameter exits 2 with one line."""
     configure_ros_environment()
     rclpy.init(args=list(sys.argv if argv is None else argv),
                signal_handler_options=SignalHandlerOptions.NO)
@@ -132,7 +134,7 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stopped():
+        while not stopped() and not (done is not None and done(node)):
             executor.spin_once(timeout_sec=0.05)
         if on_shutdown is not None:
             on_shutdown(node)

@@ -2,15 +2,18 @@
 
 Messages go out as the raw CDR bytes stored in the bag, in file order, each at its recorded
 log time scaled by ``--rate``.  ``--clock`` also publishes the bag time on ``/clock``.
+``--video DIR`` plays an I24V release's ``video/`` folder instead, like a bag of its cameras'
+``/i24/<cam>/image/compressed`` topics (:class:`VideoFolder`).
 """
 
 from __future__ import annotations
 
 import argparse
+import array
 import signal
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,21 +21,24 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CompressedImage
 
 from i24_msgs_py.bag import BagReader, RawMessage
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.convert import RCLPY
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.nodes.ros_types import message_class
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, image_topic
 
-__all__ = ["PlayOptions", "Player", "main"]
+__all__ = ["PlayOptions", "Player", "VideoFolder", "main"]
 
 _NS = 1_000_000_000
 _LATCHED_TOPICS = {HOMOGRAPHY_TOPIC}
+_IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
 
 
 @dataclass(frozen=True)
@@ -68,9 +74,10 @@ class PlayOptions:
 
 
 class Player(Node):
-    """Publishes the messages of a :class:`BagReader` on their topics with bag timing."""
+    """Publishes the messages of a :class:`BagReader` (or a :class:`VideoFolder`) on their
+    topics with bag timing."""
 
-    def __init__(self, reader: BagReader, options: PlayOptions) -> None:
+    def __init__(self, reader: BagReader | VideoFolder, options: PlayOptions) -> None:
         super().__init__("i24_player")
         self.reader, self.options = reader, options
         self.published = 0
@@ -153,13 +160,55 @@ class Player(Node):
                 return
 
 
+class VideoFolder:
+    """An I24V release ``video/`` folder (``PXXCXX_<ns>.mkv``) read like a :class:`BagReader`.
+
+    One ``sensor_msgs/msg/CompressedImage`` topic per camera (``/i24/<cam>/image/compressed``);
+    the frames of all files merged in stamp order, each JPEG-encoded on the fly, with the
+    frame's container stamp (``i24_i24v.video``) as log time and ``header.stamp`` and the camera
+    id as ``header.frame_id``.
+
+    Args:
+        path: the folder.
+        cameras: only these cameras (None: all).
+        jpeg_quality: JPEG quality of the images (1 .. 100).
+    """
+
+    def __init__(self, path: str | Path, cameras: Sequence[str] | None = None,
+                 jpeg_quality: int = 90) -> None:
+        # i24_msgs_py is the base package: it needs the video core (av, cv2) only here
+        from i24_i24v.video import parse_video_name, release_videos
+
+        self.path, self.jpeg_quality, self.problems = Path(path), jpeg_quality, []
+        self._files = {image_topic(parse_video_name(f)[0]): f
+                       for f in release_videos(path, cameras)}
+
+    def topics(self) -> dict[str, str]:
+        """``{topic: msgtype}`` of the folder's cameras."""
+        return dict.fromkeys(self._files, _IMAGE_TYPE)
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+        """Yield the frames (of ``topics`` if given) as serialized messages, in stamp order."""
+        from i24_i24v.video import encode_jpeg, merge_videos
+
+        wanted = set(self._files if topics is None else topics)
+        for camera, frame in merge_videos(f for t, f in self._files.items() if t in wanted):
+            msg = CompressedImage(format="jpeg", data=array.array(
+                "B", encode_jpeg(frame.image, self.jpeg_quality)))
+            msg.header.stamp, msg.header.frame_id = _ros_time(frame.stamp_ns), camera
+            yield RawMessage(image_topic(camera), _IMAGE_TYPE, frame.stamp_ns,
+                             serialize_message(msg))
+
+
 def _ros_time(stamp_ns: int):
     return RCLPY.new("builtin_interfaces/msg/Time", sec=stamp_ns // _NS, nanosec=stamp_ns % _NS)
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="i24-play", description=__doc__.split("\n\n")[0])
-    p.add_argument("bag", type=Path, help="rosbag2 folder or .mcap file")
+    p.add_argument("bag", type=Path, nargs="?", help="rosbag2 folder or .mcap file")
+    p.add_argument("--video", type=Path, metavar="DIR",
+                   help="play an I24V release's video/ folder (PXXCXX_<ns>.mkv) instead")
     p.add_argument("-r", "--rate", type=float, default=1.0, help="playback speed factor")
     p.add_argument("--start", "--start-offset", dest="start", type=float, default=0.0,
                    help="start this many seconds into the bag")
@@ -180,7 +229,9 @@ def _play(argv: Sequence[str] | None) -> int:
     options = PlayOptions(rate=args.rate, start_offset=args.start, duration=args.duration,
                           loop=args.loop, clock_hz=args.clock, topics=tuple(args.topics),
                           wait_for_subscribers=args.wait_for_subscribers)
-    reader = BagReader(args.bag)
+    if (args.bag is None) == (args.video is None):
+        raise I24Error("give either a BAG or --video DIR")
+    reader = VideoFolder(args.video) if args.video else BagReader(args.bag)
     rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     try:
         player = Player(reader, options)
@@ -200,7 +251,7 @@ def _play(argv: Sequence[str] | None) -> int:
         rclpy.try_shutdown()
     for problem in reader.problems:
         print(f"i24-play: warning: {problem}", file=sys.stderr)
-    print(f"i24-play: published {player.published} messages from {args.bag}", flush=True)
+    print(f"i24-play: published {player.published} messages from {reader.path}", flush=True)
     return 0
 
 

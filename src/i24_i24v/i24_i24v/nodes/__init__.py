@@ -1,0 +1,1 @@
+"""ROS adapters of i24_i24v (rclpy only here)."""

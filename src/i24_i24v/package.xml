@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>i24_i24v</name>
+  <version>0.1.0</version>
+  <description>The I-24 Video (I24V) release: import, export, the video source, the release layout written from a simulated scenario.</description>
+  <maintainer email="i24@example.org">i24 team</maintainer>
+  <license>MIT</license>
+
+  <exec_depend>i24_msgs_py</exec_depend>
+  <exec_depend>i24_calib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>i24_track</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-av</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
