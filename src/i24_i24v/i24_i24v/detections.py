@@ -11,6 +11,7 @@ size, not the file's length.
 
 from __future__ import annotations
 
+import mmap
 import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -21,6 +22,8 @@ from tqdm import tqdm
 
 from i24_msgs_py.arrays import RoadwayBoxesArray
 from i24_msgs_py.bag import BagWriter
+from i24_msgs_py.cdr import encode_roadway_columns
+from i24_msgs_py.convert import MSG_TYPES
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import ROADWAY_BOXES_TOPIC
 
@@ -58,9 +61,25 @@ def open_detections(path: Path) -> np.ndarray:
     return arr
 
 
+def _release(arr: np.ndarray, start_row: int, stop_row: int) -> None:
+    """Give the pages of rows [start, stop) of a memory-mapped ``arr`` back to the OS: read
+    once, they need not stay resident (the peak RSS then does not grow with the file)."""
+    mm = getattr(arr, "_mmap", None)
+    if mm is None or not hasattr(mm, "madvise"):
+        return
+    row = arr.shape[1] * arr.itemsize
+    base = int(getattr(arr, "offset", 0)) % mmap.ALLOCATIONGRANULARITY
+    lo = (base + start_row * row) // mmap.PAGESIZE * mmap.PAGESIZE
+    hi = (base + stop_row * row) // mmap.PAGESIZE * mmap.PAGESIZE
+    if hi > lo:
+        mm.madvise(mmap.MADV_DONTNEED, lo, hi - lo)
+
+
 def _chunks(arr: np.ndarray, rows: int = CHUNK_ROWS) -> Iterator[np.ndarray]:
+    """(k, 8) float64 blocks of ``arr`` in order (views where it is float64 already)."""
     for start in range(0, len(arr), rows):
         yield np.asarray(arr[start:start + rows], dtype=np.float64)
+        _release(arr, start, min(len(arr), start + rows))
 
 
 def _is_sorted(arr: np.ndarray) -> bool:
@@ -105,12 +124,67 @@ def sorted_rows(arr: np.ndarray, rows: int = CHUNK_ROWS, is_sorted: bool | None 
             yield part[np.argsort(part[:, 0], kind="stable")]
 
 
-def _message(rows: np.ndarray, stamp_ns: int) -> RoadwayBoxesArray:
-    y = rows[:, 2]
-    return RoadwayBoxesArray(
-        stamp_ns=stamp_ns, x=rows[:, 1], y=y, length=rows[:, 3], width=rows[:, 4],
-        height=rows[:, 5], direction=np.where(y >= 0, 1, -1), classes=rows[:, 6],
-        confidences=rows[:, 7], camera_ids=np.full(len(rows), "", dtype=object))
+def _columns(rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The message's columns of rows (k, 8); direction is the sign of y (EB positive)."""
+    return {"x": rows[:, 1], "y": rows[:, 2], "length": rows[:, 3], "width": rows[:, 4],
+            "height": rows[:, 5], "direction": np.where(rows[:, 2] >= 0, 1, -1),
+            "classes": rows[:, 6], "confidences": rows[:, 7]}
+
+
+def _check_values(path: Path, rows: np.ndarray) -> None:
+    """Class ids must be integers 0..255, confidences in [0, 1], sizes >= 0 (a few
+    reductions per block, not per row)."""
+    if not len(rows):
+        return
+    cls, conf = rows[:, 6], rows[:, 7]
+    if cls.min() < 0 or cls.max() > 255 or not np.array_equal(np.floor(cls), cls):
+        raise I24Error(f"{path}: column 'class' holds values that are not class ids 0..255")
+    if conf.min() < 0 or conf.max() > 1 or rows[:, 3:6].min() < 0:
+        raise I24Error(f"{path}: a confidence outside [0, 1] or a negative size")
+
+
+class _StampWriter:
+    """Writes sorted rows as one message per distinct stamp; a stamp whose rows may go on in
+    the next block is held back (``carry``) until that block has been seen."""
+
+    def __init__(self, writer: BagWriter, origin_ns: int) -> None:
+        self.writer, self.origin_ns = writer, origin_ns
+        writer.add_topic(ROADWAY_BOXES_TOPIC, MSG_TYPES[RoadwayBoxesArray])
+        self.carry: np.ndarray | None = None
+        self.carry_stamp = 0
+        self.messages = 0
+        self.first: int | None = None
+
+    def _write(self, rows: np.ndarray, stamp: int) -> None:
+        self.writer.write_raw(ROADWAY_BOXES_TOPIC, stamp,
+                              encode_roadway_columns(stamp, _columns(rows)))
+        self.messages += 1
+        self.first = stamp if self.first is None else self.first
+
+    def add(self, rows: np.ndarray) -> None:
+        """A block of finite rows, in time order, later than every earlier block's."""
+        if not len(rows):
+            return
+        stamps = self.origin_ns + np.round(rows[:, 0] * _NS).astype(np.int64)
+        if self.carry is not None:
+            k = int(np.searchsorted(stamps, self.carry_stamp, side="right"))
+            if k:                                 # the held stamp goes on in this block
+                self.carry = np.concatenate([self.carry, rows[:k]])
+                rows, stamps = rows[k:], stamps[k:]
+            if not len(rows):
+                return
+            self.flush()
+        cut = int(np.searchsorted(stamps, stamps[-1]))     # the last stamp may go on
+        bounds = np.flatnonzero(stamps[1:cut] != stamps[:cut - 1]) + 1 if cut else []
+        for a, b in zip(np.r_[0, bounds].tolist(), np.r_[bounds, cut].tolist(), strict=True):
+            if b > a:
+                self._write(rows[a:b], int(stamps[a]))
+        self.carry, self.carry_stamp = rows[cut:], int(stamps[-1])
+
+    def flush(self) -> None:
+        if self.carry is not None and len(self.carry):
+            self._write(self.carry, self.carry_stamp)
+        self.carry = None
 
 
 def import_detections(path: Path, out: Path, origin_ns: int = 0,
@@ -118,36 +192,22 @@ def import_detections(path: Path, out: Path, origin_ns: int = 0,
     """Write ``out`` (a bag): one message per distinct time, in time order."""
     arr = open_detections(path)
     was_sorted = _is_sorted(arr)
-    n_msgs = dropped = 0
-    first = last = None
-    carry = np.zeros((0, len(COLUMNS)))
+    dropped = 0
     bar = tqdm(total=len(arr), desc="detections", unit="row", unit_scale=True,
                disable=not progress)
     with BagWriter(out) as writer:
+        stamped = _StampWriter(writer, origin_ns)
         for chunk in sorted_rows(arr, is_sorted=was_sorted):
             bar.update(len(chunk))
             ok = np.isfinite(chunk).all(axis=1)
-            dropped += int((~ok).sum())
-            rows = np.concatenate([carry, chunk[ok]])
-            if not len(rows):
-                continue
-            stamps = origin_ns + np.round(rows[:, 0] * _NS).astype(np.int64)
-            cut = np.searchsorted(stamps, stamps[-1])    # the last stamp may go on
-            bounds = np.flatnonzero(np.diff(stamps[:cut])) + 1
-            for a, b in zip(np.r_[0, bounds], np.r_[bounds, cut], strict=True):
-                if b > a:
-                    writer.write(ROADWAY_BOXES_TOPIC, int(stamps[a]),
-                                 _message(rows[a:b], int(stamps[a])))
-                    n_msgs += 1
-            first = int(stamps[0]) if first is None else first
-            carry = rows[cut:]
-        if len(carry):
-            stamp = origin_ns + int(round(carry[0, 0] * _NS))
-            writer.write(ROADWAY_BOXES_TOPIC, stamp, _message(carry, stamp))
-            n_msgs += 1
-            first = stamp if first is None else first
-            last = stamp
+            good = chunk if ok.all() else chunk[ok]
+            dropped += len(chunk) - len(good)
+            _check_values(path, good)
+            stamped.add(good)
+        last = stamped.carry_stamp
+        stamped.flush()
     bar.close()
-    if first is None:
+    if stamped.first is None:
         raise I24Error(f"{path}: no finite detection rows")
-    return DetectionImport(len(arr), n_msgs, dropped, not was_sorted, first, last or first)
+    return DetectionImport(len(arr), stamped.messages, dropped, not was_sorted,
+                           stamped.first, last)

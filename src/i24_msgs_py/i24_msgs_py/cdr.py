@@ -11,23 +11,29 @@ uint32 count aligned to 4, then its elements.
 
 from __future__ import annotations
 
+import functools
+import struct
+from collections.abc import Mapping
+
 import numpy as np
 
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
 from i24_msgs_py.errors import FieldError
 
-__all__ = ["decode_image_boxes", "encode_roadway_boxes"]
+__all__ = ["decode_image_boxes", "encode_roadway_boxes", "encode_roadway_columns"]
 
 _NS = 1_000_000_000
+_PAD = tuple(b"\x00" * k for k in range(8))
 _ROADWAY_ARRAYS = (("x", "<f8"), ("y", "<f4"), ("length", "<f4"), ("width", "<f4"),
                    ("height", "<f4"), ("direction", "i1"), ("classes", "u1"),
                    ("confidences", "<f4"))
 
 
+@functools.lru_cache(maxsize=64)
 def _cdr_string(text: str) -> bytes:
     """A CDR string (uint32 length with the NUL, bytes, NUL), padded to 4 bytes."""
     raw = text.encode() + b"\x00"
-    return np.uint32(len(raw)).astype("<u4").tobytes() + raw + b"\x00" * (-len(raw) % 4)
+    return struct.pack("<I", len(raw)) + raw + b"\x00" * (-len(raw) % 4)
 
 
 def encode_roadway_boxes(boxes: RoadwayBoxesArray, frame_id: str = "roadway") -> bytes | None:
@@ -36,23 +42,40 @@ def encode_roadway_boxes(boxes: RoadwayBoxesArray, frame_id: str = "roadway") ->
 
     Returns None where the camera ids are not all the same (the caller then serializes the
     usual way)."""
-    ids = boxes.camera_ids
-    if len(set(ids.tolist())) > 1:
+    ids = set(boxes.camera_ids.tolist())
+    if len(ids) > 1:
         return None
-    out = bytearray(b"\x00\x01\x00\x00")
-    sec, nanosec = divmod(int(boxes.stamp_ns), _NS)
-    out += np.array([sec], "<i4").tobytes() + np.array([nanosec], "<u4").tobytes()
-    out += _cdr_string(frame_id)
-    n = len(boxes)
-    out += np.array([n], "<u4").tobytes() + (_cdr_string(str(ids[0])) * n if n else b"")
+    columns = {name: getattr(boxes, name) for name, _ in _ROADWAY_ARRAYS}
+    return encode_roadway_columns(boxes.stamp_ns, columns, ids.pop() if ids else "", frame_id)
+
+
+def encode_roadway_columns(stamp_ns: int, columns: Mapping[str, np.ndarray],
+                           camera_id: str = "", frame_id: str = "roadway") -> bytes:
+    """The same from bare columns (``x``, ``y``, ``length``, ``width``, ``height``,
+    ``direction``, ``classes``, ``confidences``, each (N,), cast to the message's dtypes as
+    :class:`RoadwayBoxesArray` does), every box from ``camera_id``: for writers that hold
+    their rows as arrays already."""
+    n = len(columns["x"])
+    sec, nanosec = divmod(int(stamp_ns), _NS)
+    count = struct.pack("<I", n)
+    parts = [b"\x00\x01\x00\x00", struct.pack("<iI", sec, nanosec), _cdr_string(frame_id),
+             count, _cdr_string(camera_id) * n]
+    size = sum(len(p) for p in parts) - 4            # offsets count after the encapsulation
     for name, dtype in _ROADWAY_ARRAYS:
-        out += b"\x00" * (-(len(out) - 4) % 4)
-        out += np.array([n], "<u4").tobytes()
-        item = np.dtype(dtype).itemsize
+        values = np.ascontiguousarray(columns[name], dtype)
+        if len(values) != n:
+            raise FieldError(f"RoadwayBoxes.{name}", f"has {len(values)} entries, expected {n}")
+        item = values.itemsize
+        pad = -size % 4
+        parts += [_PAD[pad], count]
+        size += pad + 4
         if n and item > 4:
-            out += b"\x00" * (-(len(out) - 4) % item)
-        out += np.ascontiguousarray(getattr(boxes, name), dtype).tobytes()
-    return bytes(out)
+            pad = -size % item
+            parts.append(_PAD[pad])
+            size += pad
+        parts.append(values.tobytes())
+        size += n * item
+    return b"".join(parts)
 
 
 def decode_image_boxes(data: bytes | memoryview) -> ImageBoxesArray:

@@ -22,7 +22,7 @@ from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
 from i24_track.batch import (
     has_roadway_detections,
     roadway_detection_steps,
@@ -211,21 +211,31 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     p.add_argument("bag", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--trackers", nargs="+", default=list(TRACKER_NAMES), choices=TRACKER_NAMES)
-    p.add_argument("--truth", type=Path, help="scenario bag with the truth, where BAG holds "
-                   "only detections (i24-detect's output); default: BAG")
+    truth_arg = p.add_mutually_exclusive_group()
+    truth_arg.add_argument("--truth", type=Path, help="scenario bag with the truth, where BAG "
+                           "holds only detections (i24-detect's output); default: BAG")
+    truth_arg.add_argument("--gps", type=Path, help="GPS truth bag (i24-i24v import's gps/, "
+                           "or a scenario): scored with the seed's App. 6.1 protocol")
+    p.add_argument("--step-s", type=float, default=0.0, metavar="SECONDS",
+                   help="tracker step for unsynchronized detections (as i24-track)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    truth_bag = args.truth or args.bag
-    truth = load_truth(truth_bag)
+    if not 0.0 <= args.step_s <= 1.0:
+        raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
+    truth_bag = args.gps or args.truth or args.bag
+    truth = load_truth(truth_bag, gps_topic_or_truth(truth_bag) if args.gps else TRUTH_TOPIC)
     x_range = _covered(truth_bag, None)
+    det_range = detections_time_range(args.bag) if args.gps else None
+    args.out.mkdir(parents=True, exist_ok=True)
     lines = ["| tracker | HOTA | DetA | AssA | MOTA | IDF1 | Recall | IDs/GT | IDsw | det/s |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     results = {}
-    steps, _ = _steps(args.bag, None, progress=not args.quiet)   # once, for every tracker
+    steps, _ = _steps(args.bag, None, step_s=args.step_s,   # once, for every tracker
+                      progress=not args.quiet)
     for name in args.trackers:
         tracks, seconds, n_boxes = _track(steps, name, truth, progress=not args.quiet)
-        s = score_tracks(truth, tracks, x_range)
+        s = score_tracks(truth, tracks, x_range) if det_range is None else \
+            score_gps(truth, tracks, det_range, GpsProtocol(x_range=x_range))[0]
         results[name] = {**s.__dict__, "det_per_s": n_boxes / seconds}
         lines.append(f"| {name} | {s.hota:.3f} | {s.det_a:.3f} | {s.ass_a:.3f} | "
                      f"{s.mota:.3f} | {s.idf1:.3f} | {s.recall:.3f} | {s.ids_per_gt:.2f} | "
