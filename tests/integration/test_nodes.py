@@ -26,15 +26,20 @@ def ros(ros_domain: int):
 
 def test_projector_drops_cameras_without_homography(ros: None, tmp_path: Path,
                                                     circle_calibration: Calibration) -> None:
+    from i24_msgs_py.nodes.node_tools import ParameterError
     from i24_track.nodes.roadway_projector import RoadwayProjector
 
     circle_calibration.save(tmp_path / "cal")
+    with pytest.raises(ParameterError, match="cameras: P09C09 not in the calibration"):
+        RoadwayProjector("projector_bad", parameter_overrides=[
+            Parameter("calibration", value=str(tmp_path / "cal")),
+            Parameter("cameras", value=["P01C01", "P09C09"])])
     node = RoadwayProjector("projector_test", parameter_overrides=[
         Parameter("calibration", value=str(tmp_path / "cal")),
-        Parameter("cameras", value=["P01C01", "P09C09"])])
+        Parameter("cameras", value=["P01C01"])])
     try:
-        # no homography received yet for either camera: everything is dropped and counted
-        node.on_boxes(to_msg(ImageBoxesArray(stamp_ns=10, camera_id="P09C09",
+        # no homography received yet: everything is dropped and counted
+        node.on_boxes(to_msg(ImageBoxesArray(stamp_ns=10, camera_id="P01C01",
                                              corners=np.zeros((2, 8, 2)), classes=[0, 0],
                                              confidences=[1, 1])))
         assert node.diag.counts["dropped_no_homography"] == 2
@@ -47,7 +52,7 @@ def test_projector_drops_cameras_without_homography(ros: None, tmp_path: Path,
             np.array([6.0]), np.array([5.0]), np.array([1]))
         node.on_boxes(to_msg(ImageBoxesArray(stamp_ns=11, camera_id="P01C01", corners=corners,
                                              classes=[0], confidences=[0.9])))
-        assert node.diag.counts["messages_out"] == 1     # the other camera is unaffected
+        assert node.diag.counts["messages_out"] == 1
         bad = to_msg(ImageBoxesArray(stamp_ns=12, camera_id="P01C01"))
         bad.corners.append(1.0)                           # corners not a multiple of 16
         node.on_boxes(bad)

@@ -30,6 +30,7 @@ from i24_detect.inference import Detections, Detector
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cli import run_cli
+from i24_msgs_py.cli_args import number
 from i24_msgs_py.topics import TRUTH_TOPIC, boxes_topic
 from i24_track.detection_eval import MatchCounts, evaluate_detections, match_frame
 from i24_track.projection import project_image_boxes
@@ -148,7 +149,8 @@ def _main(argv: Sequence[str] | None) -> int:
     p = argparse.ArgumentParser(prog="i24-eval-detector", description=__doc__.split("\n\n")[0])
     p.add_argument("model", type=Path)
     p.add_argument("bag", type=Path)
-    p.add_argument("--every", type=int, default=5, help="every n-th frame per camera")
+    p.add_argument("--every", type=number(int, lo=1), default=5,
+                   help="every n-th frame per camera")
     p.add_argument("--device", default="cpu")
     p.add_argument("--json", type=Path)
     p.add_argument("--quiet", action="store_true")

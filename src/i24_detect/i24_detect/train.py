@@ -25,6 +25,7 @@ from i24_detect.inference import to_tensor
 from i24_detect.loss import detection_loss
 from i24_detect.model import DetectorConfig, RetinaNet3D
 from i24_msgs_py.cli import run_cli
+from i24_msgs_py.cli_args import number
 from i24_msgs_py.errors import I24Error
 
 __all__ = ["TrainConfig", "main", "train"]
@@ -116,19 +117,21 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="i24-train", description=__doc__.split("\n\n")[0])
     p.add_argument("bags", nargs="+", type=Path, help="i24_sim bags with rendered frames")
     p.add_argument("--out", type=Path, required=True, help="checkpoint file to write")
-    p.add_argument("--minutes", type=float, default=60.0)
-    p.add_argument("--max-steps", type=int, default=0)
-    p.add_argument("--batch", type=int, default=4)
-    p.add_argument("--lr", type=float, default=1e-3)
-    p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--minutes", type=number(lo=0, lo_open=True), default=60.0)
+    p.add_argument("--max-steps", type=number(int, lo=0), default=0)
+    p.add_argument("--batch", type=number(int, lo=1), default=4)
+    p.add_argument("--lr", type=number(lo=0, lo_open=True, hi=1), default=1e-3)
+    p.add_argument("--threads", type=number(int, lo=1, hi=256), default=2)
+    p.add_argument("--seed", type=number(int, lo=0), default=0)
     p.add_argument("--depth", type=int, default=18, choices=(18, 34, 50))
-    p.add_argument("--width", type=float, default=0.5, help="ResNet channel multiplier")
-    p.add_argument("--fpn-channels", type=int, default=64)
-    p.add_argument("--head-convs", type=int, default=2)
-    p.add_argument("--size", type=int, nargs=2, default=(480, 270), metavar=("W", "H"),
-                   help="network input size (frames are resized to it)")
-    p.add_argument("--every", type=int, default=3, help="use every n-th frame per camera")
+    p.add_argument("--width", type=number(lo=0, lo_open=True, hi=4), default=0.5,
+                   help="ResNet channel multiplier")
+    p.add_argument("--fpn-channels", type=number(int, lo=8, hi=1024), default=64)
+    p.add_argument("--head-convs", type=number(int, lo=0, hi=8), default=2)
+    p.add_argument("--size", type=number(int, lo=32, hi=8192), nargs=2, default=(480, 270),
+                   metavar=("W", "H"), help="network input size (frames are resized to it)")
+    p.add_argument("--every", type=number(int, lo=1), default=3,
+                   help="use every n-th frame per camera")
     p.add_argument("--quiet", action="store_true")
     return p
 

@@ -83,10 +83,13 @@ class _Importer:
             "median_field_of_view_reach": (sorted(result.reach.values())[len(result.reach)
                                                                          // 2]
                                            if result.reach else None)}
-        for problem in result.problems:
-            print(f"i24-i24v: homographies: warning: {problem}", file=sys.stderr)
         undefined = f"; undefined (NaN, never used): {', '.join(result.undefined)}" \
             if result.undefined else ""
+        if result.problems:    # the good sides are written; the part still counts as failed
+            for problem in result.problems[1:]:
+                print(f"i24-i24v: homographies: warning: {problem}", file=sys.stderr)
+            raise I24Error(f"{len(result.problems)} file(s) not imported (the other "
+                           f"{len(result.calibration.sides)} sides are): {result.problems[0]}")
         return (f"{len(result.calibration.sides)} sides, matrices in {result.found} pixels "
                 f"(imported as 1080p video pixels), {n} series records{undefined}")
 

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from i24_msgs_py.cli import run_cli
+from i24_msgs_py.cli_args import number
 from i24_msgs_py.errors import I24Error
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
@@ -18,9 +19,11 @@ __all__ = ["main"]
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="i24-sim", description=__doc__.split("\n\n")[0])
     p.add_argument("scenario", type=Path, nargs="?", help="scenario YAML (default: built-in)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=number(int, lo=0, hi=2**31 - 1), default=0,
+                   help="random seed (default 0)")
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist)")
-    p.add_argument("--duration", type=float, help="override duration_s")
+    p.add_argument("--duration", type=number(lo=0, lo_open=True, hi=24 * 3600.0),
+                   help="override duration_s")
     p.add_argument("--no-render", action="store_true", help="skip the camera frames")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--export-i24v", type=Path, metavar="DIR",

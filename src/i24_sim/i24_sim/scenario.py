@@ -7,6 +7,7 @@ Every section is a frozen dataclass; unknown keys, wrong types and out-of-range 
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,6 +15,7 @@ from typing import Any
 
 import yaml
 
+from i24_msgs_py.classes import class_from_name
 from i24_msgs_py.errors import I24Error
 
 __all__ = [
@@ -106,6 +108,13 @@ class TrafficConfig:
         _positive("traffic.bottleneck_lanes_closed", self.bottleneck_lanes_closed, strict=False)
         if not self.class_mix or any(v < 0 for v in self.class_mix.values()):
             raise ScenarioError("traffic.class_mix: needs non-negative shares")
+        if sum(self.class_mix.values()) <= 0:
+            raise ScenarioError("traffic.class_mix: every share is 0 (no vehicle could be made)")
+        for name in self.class_mix:
+            try:
+                class_from_name(name)
+            except KeyError as exc:
+                raise ScenarioError(f"traffic.class_mix.{name}: {exc.args[0]}") from None
 
 
 @dataclass(frozen=True)
@@ -286,6 +295,8 @@ def _convert(hint: Any, value: Any, name: str) -> Any:
     elif hint in (int, float):
         ok = isinstance(value, (int, float)) and not isinstance(value, bool) and (
             hint is float or float(value).is_integer())
+        if ok and not math.isfinite(value):
+            raise ScenarioError(f"{name}: must be a finite number, got {value!r}")
         value = hint(value) if ok else value
     elif hint is str:
         ok = isinstance(value, str)
@@ -297,7 +308,9 @@ def _convert(hint: Any, value: Any, name: str) -> Any:
         value = {str(k): [list(map(float, pt)) for pt in v] for k, v in value.items()} \
             if ok else value
     elif origin is dict:
-        ok = isinstance(value, dict) and all(isinstance(v, (int, float)) for v in value.values())
+        ok = isinstance(value, dict) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value.values())
         value = {str(k): float(v) for k, v in value.items()} if ok else value
     if not ok:
         raise ScenarioError(f"{name}: expected {getattr(hint, '__name__', hint)}, got "
@@ -311,11 +324,22 @@ def load_scenario(path: str | Path | None = None, **overrides: Any) -> Scenario:
     if path is not None:
         path = Path(path)
         try:
-            data = yaml.safe_load(path.read_text()) or {}
+            loaded = yaml.safe_load(path.read_text())
         except FileNotFoundError:
             raise ScenarioError(f"{path}: no such scenario file") from None
+        except IsADirectoryError:
+            raise ScenarioError(f"{path}: is a folder, not a scenario file") from None
+        except UnicodeDecodeError:
+            raise ScenarioError(f"{path}: not a text (UTF-8) file") from None
         except yaml.YAMLError as exc:
             raise ScenarioError(f"{path}: not valid YAML ({exc})") from None
+        if loaded is None:
+            raise ScenarioError(f"{path}: empty scenario file (an empty mapping {{}} takes "
+                                "every default)")
+        if not isinstance(loaded, dict):
+            raise ScenarioError(f"{path}: must be a mapping of sections, got a "
+                                f"{type(loaded).__name__}")
+        data = loaded
     data.update(overrides)
     try:
         scenario = _build(Scenario, data, "")

@@ -21,6 +21,7 @@ from i24_calib.calibration import Calibration
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cli import run_cli
+from i24_msgs_py.cli_args import number
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
 from i24_track.batch import (
@@ -140,7 +141,7 @@ def _eval_parser() -> argparse.ArgumentParser:
     p.add_argument("--detections", type=Path, help="bag of the detections the tracks were "
                    "made from (the scored time range is the truth's within theirs; default: "
                    "the truth bag)")
-    p.add_argument("--x-range", type=float, nargs=2, metavar=("LO", "HI"))
+    p.add_argument("--x-range", type=number(), nargs=2, metavar=("LO", "HI"))
     p.add_argument("--json", type=Path)
     p.add_argument("--plots", type=Path, help="folder for time_space.png and errors.png")
     p.add_argument("--no-median-size", action="store_true",
@@ -163,6 +164,9 @@ def _strict_json(doc: dict[str, object]) -> str:
 
 def _cmd_eval(argv: Sequence[str] | None) -> int:
     args = _eval_parser().parse_args(argv)
+    if args.x_range and not args.x_range[0] < args.x_range[1]:
+        raise I24Error(f"--x-range: LO must be below HI, got {args.x_range[0]} "
+                       f"{args.x_range[1]}")
     truth_bag = args.truth or args.gps
     check_same_scenario(args.tracks, truth_bag, args.force)
     loaded = load_tracks(args.tracks, allow_truncated=args.allow_truncated,

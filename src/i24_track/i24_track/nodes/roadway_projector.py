@@ -48,6 +48,11 @@ class RoadwayProjector(Node):
             raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
         self.base = Calibration.load(folder)
         self.cameras = [c for c in cameras if c] or self.base.camera_ids
+        unknown = sorted(set(self.cameras) - set(self.base.camera_ids))
+        if unknown:
+            raise ParameterError(f"node {self.get_name()}: cameras: {', '.join(unknown)} not "
+                                 f"in the calibration {folder} ({len(self.base.camera_ids)} "
+                                 "cameras)")
         self.store = HomographyStore()
         self.timed = TimedCalibration(self.base, self.store)
         self.diag = Diagnostics(self)

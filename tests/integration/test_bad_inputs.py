@@ -1,0 +1,268 @@
+"""Every command line on a list of bad inputs: exit code 2, one ``error:`` line that names the
+file, field or option, no traceback, and nothing already there lost or overwritten.
+
+The commands run in this process (their ``main(argv)``, exactly what the entry points call)
+so that the ~70 cases cost seconds; the ROS tools' own cases are in tests/i24_msgs_py.
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from i24_calib.cli import main as calib_main
+from i24_detect.detect_bag import main as detect_main
+from i24_detect.evaluate import main as eval_detector_main
+from i24_detect.train import main as train_main
+from i24_i24v.cli import main as i24v_main
+from i24_msgs_py.arrays import TracksArray
+from i24_msgs_py.bag import BagWriter
+from i24_msgs_py.topics import TRACKS_TOPIC
+from i24_sim.cli import main as sim_main
+from i24_sim.generate import generate
+from i24_sim.scenario import load_scenario
+from i24_track.cli import main_bench, main_eval, main_track
+
+SMALL = {"duration_s": 3.0, "road": {"poles": 1, "cameras_per_pole": 2, "length_ft": 3000.0},
+         "traffic": {"warmup_s": 40.0, "bottleneck_x_ft": 2000.0, "bottleneck_start_s": -30.0,
+                     "bottleneck_duration_s": 30.0}, "render": {"enabled": False}}
+
+
+@dataclass(frozen=True)
+class World:
+    """Files the cases point at: a scenario, its tracks, a release, crafted bad files."""
+
+    root: Path
+    bag: Path
+    tracks: Path
+
+
+def _tracks_bag(path: Path, frames: list[TracksArray]) -> Path:
+    with BagWriter(path) as writer:
+        for f in frames:
+            writer.write(TRACKS_TOPIC, f.stamp_ns, f)
+    return path
+
+
+def _frame(stamp: int, **change: object) -> TracksArray:
+    base = {"stamp_ns": stamp, "ids": [1], "x": [1000.0], "y": [6.0], "length": [15.0],
+            "width": [6.0], "height": [5.0], "speed": [80.0], "direction": [1],
+            "classes": [0], "confidences": [1.0], "status": [1]}
+    return TracksArray(**{**base, **change})
+
+
+def _write(path: Path, text: str | bytes) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
+class _Evil:
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        import os
+        return (os.system, ("exit 0",))
+
+
+def _files(w: Path, bag: Path, tracks: Path) -> None:
+    """The crafted inputs the cases name (paths under ``w``)."""
+    s = w / "scen"
+    _write(s / "list.yaml", "- 1\n- 2\n")
+    _write(s / "inf.yaml", "duration_s: .inf\n")
+    _write(s / "nan.yaml", "fps: .nan\n")
+    _write(s / "class.yaml", "traffic:\n  class_mix: {sedan: 0.5, spaceship: 0.5}\n")
+    _write(s / "zero.yaml", "traffic:\n  class_mix: {sedan: 0, van: 0}\n")
+    _write(s / "empty.yaml", "")
+    _write(s / "binary.yaml", b"\x00\xff\xfe")
+    _write(s / "key.yaml", "seed: 3\n")
+    _write(s / "type.yaml", "road: {poles: three}\n")
+    _write(s / "neg.yaml", "duration_s: -4\n")
+    _write(s / "fps.yaml", "fps: 7\n")
+    _write(s / "yaml.yaml", "road: [unclosed\n")
+    _write(s / "poly.yaml", "artifacts: {masked_regions: {P01C01: [[1, 2], [3, 4]]}}\n")
+    _write(s / "mask.yaml", "artifacts: {privacy_masks: {P99C99: [[0, 0], [1, 0], [1, 1]]}}\n")
+    t = w / "tracks"
+    _tracks_bag(t / "nan", [_frame(10**9, x=[np.nan])])
+    _tracks_bag(t / "inf", [_frame(10**9, speed=[np.inf])])
+    _tracks_bag(t / "negative", [_frame(10**9, height=[-1.0])])
+    _tracks_bag(t / "late", [_frame(10**12)])
+    shutil.copytree(tracks, t / "cut")
+    mcap = next((t / "cut").glob("*.mcap"))
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    shutil.copytree(tracks, t / "other")
+    (t / "other" / "source.json").write_text(json.dumps({"scenario": "other/seed 9"}))
+    r = w / "rel" / "annotations"
+    _write(r / "final_gps.csv", "id,Roadway X (ft),Timestamp (s)\n1,2,3\n")
+    _write(r / "final_manual.csv", "id,Roadway X (ft),Roadway Y (ft),Timestamp (s),Length,"
+                                   "Width,Height\n1,2,3,x,5,6,7\n")
+    (r / "hg" / "reference").mkdir(parents=True)
+    np.save(r / "hg" / "reference" / "H_P01C01_EB.npy", np.eye(3))
+    np.save(r / "hg" / "reference" / "P_P01C01_EB.npy", np.ones((4, 4)))
+    np.save(r / "final_detections.npy", np.zeros((5, 7)))
+    _write(r / "final_redactions.cpkl", pickle.dumps(_Evil()))
+    _write(r / "track" / "GPS.cpkl", pickle.dumps([1, 2, 3]))
+    _write(r / "track" / "SORT_results.cpkl", pickle.dumps([np.zeros((3, 4))]))
+    d = w / "rel_classes" / "annotations"
+    det = np.column_stack([np.arange(3) / 10, np.ones((3, 5)), np.full(3, 300.0),
+                           np.ones(3)])
+    d.mkdir(parents=True)
+    np.save(d / "final_detections.npy", det)
+    _write(w / "notnpy.npy", "hello")
+    _write(w / "existing" / "keep.txt", "precious")
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory: pytest.TempPathFactory) -> World:
+    root = tmp_path_factory.mktemp("bad")
+    bag = root / "bag"
+    generate(load_scenario(**SMALL), 1, bag, progress=False)
+    assert main_track([str(bag), "--tracker", "sort", "--out", str(root / "tracks0"),
+                       "--quiet"]) == 0
+    _files(root, bag, root / "tracks0")
+    return World(root, bag, root / "tracks0")
+
+
+Main = Callable[[list[str] | None], int]
+# (id, command, argv with {w} = the world's root, {bag}, {tracks}; expected text)
+CASES: list[tuple[str, Main, str, str]] = [
+    # i24-sim: scenario files and options
+    ("sim-missing", sim_main, "{w}/scen/none.yaml --out {w}/o1", "no such scenario file"),
+    ("sim-folder", sim_main, "{w}/scen --out {w}/o1", "is a folder"),
+    ("sim-list", sim_main, "{w}/scen/list.yaml --out {w}/o1", "must be a mapping"),
+    ("sim-inf", sim_main, "{w}/scen/inf.yaml --out {w}/o1", "duration_s: must be a finite"),
+    ("sim-nan", sim_main, "{w}/scen/nan.yaml --out {w}/o1", "fps"),
+    ("sim-class", sim_main, "{w}/scen/class.yaml --out {w}/o1", "class_mix.spaceship"),
+    ("sim-zero-mix", sim_main, "{w}/scen/zero.yaml --out {w}/o1", "every share is 0"),
+    ("sim-empty", sim_main, "{w}/scen/empty.yaml --out {w}/o1", "empty scenario file"),
+    ("sim-binary", sim_main, "{w}/scen/binary.yaml --out {w}/o1", "not a text"),
+    ("sim-key", sim_main, "{w}/scen/key.yaml --out {w}/o1", "seed: unknown key"),
+    ("sim-type", sim_main, "{w}/scen/type.yaml --out {w}/o1", "road.poles: expected int"),
+    ("sim-negative", sim_main, "{w}/scen/neg.yaml --out {w}/o1", "duration_s: must be > 0"),
+    ("sim-fps", sim_main, "{w}/scen/fps.yaml --out {w}/o1", "fps: must be one of"),
+    ("sim-yaml", sim_main, "{w}/scen/yaml.yaml --out {w}/o1", "not valid YAML"),
+    ("sim-polygon", sim_main, "{w}/scen/poly.yaml --out {w}/o1", "masked_regions.P01C01"),
+    ("sim-mask-camera", sim_main, "{w}/scen/mask.yaml --out {w}/o1 --no-render",
+     "privacy_masks.P99C99: no such camera"),
+    ("sim-out-exists", sim_main, "--out {w}/existing --no-render", "exists already"),
+    ("sim-export-exists", sim_main, "--out {w}/o2 --export-i24v {w}/existing", "exists already"),
+    ("sim-seed", sim_main, "--out {w}/o1 --seed -3", "argument --seed: must be >= 0"),
+    ("sim-duration", sim_main, "--out {w}/o1 --duration 0", "argument --duration: must be > 0"),
+    ("sim-duration-text", sim_main, "--out {w}/o1 --duration soon", "not a number"),
+    # i24-track
+    ("track-no-bag", main_track, "{w}/nothing --out {w}/o1", "no such file or folder"),
+    ("track-out-exists", main_track, "{bag} --out {w}/existing --quiet", "exists"),
+    ("track-step", main_track, "{bag} --out {w}/o1 --step-s 5", "--step-s must be in [0, 1]"),
+    ("track-tracker", main_track, "{bag} --out {w}/o1 --tracker best", "invalid choice"),
+    ("track-calibration", main_track, "{bag} --out {w}/o1 --calibration {w}/scen",
+     "not a calibration folder"),
+    ("track-series", main_track, "{bag} --out {w}/o1 --homographies {w}/nothing --quiet",
+     "no such file or folder"),
+    ("track-not-a-bag", main_track, "{w}/scen --out {w}/o1 --quiet", "not a rosbag2 folder"),
+    # i24-eval
+    ("eval-no-tracks", main_eval, "{w}/nothing --truth {bag}", "no such file or folder"),
+    ("eval-not-tracks", main_eval, "{bag} --truth {bag}", "no tracks on /i24/tracks"),
+    ("eval-no-truth", main_eval, "{tracks} --truth {tracks}", "no truth on /i24/truth/tracks"),
+    ("eval-no-gps", main_eval, "{tracks} --gps {tracks}", "no GPS truth"),
+    ("eval-truncated", main_eval, "{w}/tracks/cut --truth {bag}", "file ends early"),
+    ("eval-nan", main_eval, "{w}/tracks/nan --truth {bag}", "non-finite x"),
+    ("eval-inf", main_eval, "{w}/tracks/inf --truth {bag}", "non-finite speed"),
+    ("eval-negative", main_eval, "{w}/tracks/negative --truth {bag}", "negative height"),
+    ("eval-other-scenario", main_eval, "{w}/tracks/other --truth {bag}", "another scenario"),
+    ("eval-x-range", main_eval, "{tracks} --truth {bag} --x-range 10 5",
+     "LO must be below HI"),
+    ("eval-x-range-inf", main_eval, "{tracks} --truth {bag} --x-range 0 inf", "must be finite"),
+    ("eval-both-truths", main_eval, "{tracks} --truth {bag} --gps {bag}", "not allowed with"),
+    ("eval-detections", main_eval, "{tracks} --truth {bag} --detections {tracks}",
+     "no detections"),
+    # i24-bench-trackers
+    ("bench-no-bag", main_bench, "{w}/nothing --out {w}/o1", "no such file or folder"),
+    ("bench-step", main_bench, "{bag} --out {w}/o1 --step-s -1", "--step-s must be in"),
+    ("bench-no-gps", main_bench, "{bag} --out {w}/o1 --gps {tracks}", "no GPS truth"),
+    ("bench-no-truth", main_bench, "{bag} --out {w}/o1 --truth {tracks}", "no truth"),
+    ("bench-tracker", main_bench, "{bag} --out {w}/o1 --trackers nope", "invalid choice"),
+    # i24-i24v
+    ("i24v-missing", i24v_main, "import {w}/nowhere --out {w}/o1", "no such release folder"),
+    ("i24v-out-exists", i24v_main, "import {w}/rel --out {w}/existing", "exists already"),
+    ("i24v-part", i24v_main, "import {w}/rel --out {w}/o1 --only gps,bogus", "bogus"),
+    ("i24v-columns", i24v_main, "import {w}/rel --out {w}/o3 --only gps",
+     "final_gps.csv: missing column(s) roadway y"),
+    ("i24v-value", i24v_main, "import {w}/rel --out {w}/o4 --only manual",
+     "final_manual.csv: line 2: column 'timestamp'"),
+    ("i24v-shape", i24v_main, "import {w}/rel --out {w}/o5 --only homographies --roadway "
+     "{bag}/calibration", "P_P01C01_EB.npy: shape (4, 4) is not 3 x 4"),
+    ("i24v-no-roadway", i24v_main, "import {w}/rel --out {w}/o6 --only homographies",
+     "need --roadway"),
+    ("i24v-detections", i24v_main, "import {w}/rel --out {w}/o7 --only detections",
+     "final_detections.npy: shape (5, 7)"),
+    ("i24v-classes", i24v_main, "import {w}/rel_classes --out {w}/o8 --only detections",
+     "not class ids 0..255"),
+    ("i24v-hostile", i24v_main, "import {w}/rel --out {w}/o9 --only redactions",
+     "refused global posix.system"),
+    ("i24v-gps-pickle", i24v_main, "import {w}/rel_classes --out {w}/o10 --only gps",
+     "missing"),
+    ("i24v-results", i24v_main, "import {w}/rel --out {w}/o11 --only tracks",
+     "SORT_results.cpkl: tracklet 0: shape (3, 4)"),
+    ("i24v-origin", i24v_main, "import {w}/rel --out {w}/o12 --time-origin-ns -5",
+     "--time-origin-ns must be >= 0"),
+    ("i24v-export-suffix", i24v_main, "export {tracks} --out {w}/t.csv", "unknown export"),
+    ("i24v-export-exists", i24v_main, "export {tracks} --out {w}/existing/keep.txt",
+     "exists already"),
+    ("i24v-export-truncated", i24v_main, "export {w}/tracks/cut --out {w}/t.npy",
+     "file ends early"),
+    ("i24v-export-nan", i24v_main, "export {w}/tracks/nan --out {w}/t2.npy", "non-finite x"),
+    # i24-calib
+    ("calib-missing", calib_main, "report {w}/nowhere", "no such calibration folder"),
+    ("calib-not-calib", calib_main, "report {w}/scen", "not a calibration folder"),
+    # i24-detect, i24-train, i24-eval-detector (options checked before any model loads)
+    ("detect-score", detect_main, "{bag} --out {w}/o1 --score 1.5", "--score must be in"),
+    ("detect-batch", detect_main, "{bag} --out {w}/o1 --batch 0", "--batch must be >= 1"),
+    ("train-minutes", train_main, "{bag} --out {w}/m.pt --minutes 0",
+     "argument --minutes: must be > 0"),
+    ("train-batch", train_main, "{bag} --out {w}/m.pt --batch 0", "argument --batch"),
+    ("train-lr", train_main, "{bag} --out {w}/m.pt --lr nan", "must be finite"),
+    ("train-size", train_main, "{bag} --out {w}/m.pt --size 0 10", "argument --size"),
+    ("eval-detector-every", eval_detector_main, "{w}/m.pt {bag} --every 0",
+     "argument --every: must be >= 1"),
+]
+
+
+def _snapshot(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes()
+            for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def test_there_are_enough_cases() -> None:
+    assert len(CASES) >= 60
+    assert len({c[0] for c in CASES}) == len(CASES)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_bad_input(world: World, case: tuple[str, Main, str, str],
+                   capsys: pytest.CaptureFixture[str]) -> None:
+    name, main, argv, expected = case
+    args = argv.format(w=world.root, bag=world.bag, tracks=world.tracks).split()
+    before = _snapshot(world.root)
+    try:
+        code = main(args)
+    except SystemExit as exc:             # argparse refuses before the command runs
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert code == 2, f"{name}: exit code {code}\n{out}\n{err}"
+    assert "Traceback" not in err + out
+    errors = [line for line in err.splitlines() if "error:" in line]
+    assert len(errors) == 1, f"{name}: {err}"
+    assert expected in errors[0], f"{name}: {errors[0]!r} lacks {expected!r}"
+    after = _snapshot(world.root)
+    lost = [p for p, data in before.items() if after.get(p) != data]
+    assert not lost, f"{name}: changed or lost {lost[:3]}"
+    for out_dir in ("o1", "o2"):
+        assert not (world.root / out_dir).exists(), f"{name}: left {out_dir}"
