@@ -10,7 +10,7 @@ PKGS   := i24_msgs_py i24_calib i24_detect i24_track i24_i24v i24_sim
 SETUPS := $(foreach p,$(PKGS),src/$(p)/setup.py)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup interfaces test demo bench lint clean
+.PHONY: setup interfaces test test-stress demo bench lint clean
 
 setup: $(STAMP) interfaces
 
@@ -29,6 +29,14 @@ interfaces: $(STAMP)
 
 test: setup
 	$(PY) -m pytest
+
+# The ROS (process graph, timing-sensitive) tests beside a CPU hog on one core, as on a
+# loaded CI machine.  STRESS_ARGS: more pytest arguments (e.g. STRESS_ARGS= for every test).
+STRESS_ARGS ?= -m ros
+test-stress: setup
+	@$(PY) tools/cpu_hog.py --seconds 3600 & hog=$$!; \
+	$(PY) -m pytest $(STRESS_ARGS); rc=$$?; kill $$hog 2>/dev/null; wait $$hog 2>/dev/null; \
+	exit $$rc
 
 demo: setup
 	$(PY) tools/demo.py
