@@ -26,6 +26,10 @@ from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import GPS_TOPIC, ROADWAY_BOXES_TOPIC, image_topic
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
+from i24_track.batch import roadway_detection_steps, roadway_steps, run_tracker
+from i24_track.protocol import GpsProtocol, score_gps
+from i24_track.trackers import make_tracker
+from i24_track.trajectories import to_frames
 
 BIN = Path(sys.executable).parent
 SMALL = {"duration_s": 12.0, "road": {"poles": 2, "cameras_per_pole": 2, "length_ft": 4000.0},
@@ -72,6 +76,48 @@ def test_round_trip_scores_equal_the_direct_path(exported: dict[str, Path]) -> N
         assert direct["recall"] > 0.5
         for key in ("hota", "mota", "idf1", "det_a", "ass_a", "recall_per_gt"):
             assert abs(direct[key] - release[key]) <= 1e-6, (tracker, key)
+
+
+def test_round_trip_every_tracker_in_process(exported: dict[str, Path]) -> None:
+    """The other trackers through the same cores (the Oracle needs the exact truth, which the
+    release does not hold)."""
+    bag, imp = exported["bag"], exported["imported"]
+    x_range = tuple(json.loads((bag / "manifest.json").read_text())["covered_x_ft"])
+    direct = roadway_steps(bag, Calibration.load(bag / "calibration"))
+    release = roadway_detection_steps(imp / "detections")
+    assert [s.stamp_ns for s in direct] == [s.stamp_ns for s in release]
+    truths = [[t for _, t in BagReader(b).arrays([GPS_TOPIC])] for b in (bag, imp / "gps")]
+    det_range = (direct[0].stamp_ns, direct[-1].stamp_ns)
+    for tracker in ("iout", "kiou", "bytetrack_iou"):
+        scores = []
+        for steps, truth in zip((direct, release), truths, strict=True):
+            tracks = to_frames(run_tracker(make_tracker(tracker), steps),
+                               [s.stamp_ns for s in steps])
+            scores.append(score_gps(truth, tracks, det_range, GpsProtocol(x_range=x_range))[0])
+        for key in ("hota", "mota", "idf1"):
+            assert abs(getattr(scores[0], key) - getattr(scores[1], key)) <= 1e-6, tracker
+
+
+@pytest.mark.ros
+def test_the_video_source_publishes_the_exported_frames(exported: dict[str, Path],
+                                                       tmp_path: Path, ros_domain: int
+                                                       ) -> None:
+    from .test_video import _record_while
+
+    _record_while([str(BIN / "i24-video-source"), "--ros-args", "-p",
+                   f"video_dir:={exported['release'] / 'video'}", "-p", "rate:=0.0", "-p",
+                   "wait_for_subscribers_s:=120.0"], tmp_path / "rec")
+    def stamps(bag: Path) -> dict[str, list[int]]:
+        out: dict[str, list[int]] = {}
+        for raw, msg in BagReader(bag).read([image_topic(c) for c in ("P01C01", "P01C02",
+                                                                      "P02C01", "P02C02")]):
+            stamp = int(msg.header.stamp.sec) * 10**9 + int(msg.header.stamp.nanosec)
+            out.setdefault(raw.topic, []).append(stamp)
+        return out
+
+    want = stamps(exported["bag"])
+    assert sum(len(v) for v in want.values()) == 480
+    assert stamps(tmp_path / "rec") == want
 
 
 def test_round_trip_homographies(exported: dict[str, Path]) -> None:
