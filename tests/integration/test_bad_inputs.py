@@ -89,6 +89,9 @@ def _files(w: Path, bag: Path, tracks: Path) -> None:
     _write(s / "fps.yaml", "fps: 7\n")
     _write(s / "yaml.yaml", "road: [unclosed\n")
     _write(s / "poly.yaml", "artifacts: {masked_regions: {P01C01: [[1, 2], [3, 4]]}}\n")
+    _write(s / "long.yaml", "duration_s: 1e9\n")
+    _write(s / "day.yaml", "duration_s: 1.0e+9\n")
+    _write(s / "poles.yaml", "artifacts: {missing_poles: [1, 2, 3, 4]}\n")
     _write(s / "mask.yaml", "artifacts: {privacy_masks: {P99C99: [[0, 0], [1, 0], [1, 1]]}}\n")
     t = w / "tracks"
     _tracks_bag(t / "nan", [_frame(10**9, x=[np.nan])])
@@ -150,6 +153,10 @@ CASES: list[tuple[str, Main, str, str]] = [
     ("sim-fps", sim_main, "{w}/scen/fps.yaml --out {w}/o1", "fps: must be one of"),
     ("sim-yaml", sim_main, "{w}/scen/yaml.yaml --out {w}/o1", "not valid YAML"),
     ("sim-polygon", sim_main, "{w}/scen/poly.yaml --out {w}/o1", "masked_regions.P01C01"),
+    ("sim-yaml-number", sim_main, "{w}/scen/long.yaml --out {w}/o1", "YAML reads 1e9 as text"),
+    ("sim-too-long", sim_main, "{w}/scen/day.yaml --out {w}/o1", "at most 86400 s"),
+    ("sim-no-camera", sim_main, "{w}/scen/poles.yaml --out {w}/o1 --no-render",
+     "missing_poles: [1, 2, 3, 4] removes every camera"),
     ("sim-mask-camera", sim_main, "{w}/scen/mask.yaml --out {w}/o1 --no-render",
      "privacy_masks.P99C99: no such camera"),
     ("sim-out-exists", sim_main, "--out {w}/existing --no-render", "exists already"),
@@ -181,6 +188,8 @@ CASES: list[tuple[str, Main, str, str]] = [
      "LO must be below HI"),
     ("eval-x-range-inf", main_eval, "{tracks} --truth {bag} --x-range 0 inf", "must be finite"),
     ("eval-both-truths", main_eval, "{tracks} --truth {bag} --gps {bag}", "not allowed with"),
+    ("eval-json-folder", main_eval, "{tracks} --truth {bag} --json {w}/nowhere/s.json",
+     "--json: folder"),
     ("eval-detections", main_eval, "{tracks} --truth {bag} --detections {tracks}",
      "no detections"),
     # i24-bench-trackers

@@ -85,6 +85,9 @@ def _site(scenario: Scenario) -> Site:
     if missing:  # App. 8: a pole whose cameras deliver nothing
         site = dataclasses.replace(site, cameras=tuple(c for c in site.cameras
                                                        if c.pole not in missing))
+        if not site.cameras:
+            raise ScenarioError(f"artifacts.missing_poles: {sorted(missing)} removes every "
+                                "camera of the road")
     known = set(site.camera_ids)
     for key in ("masked_regions", "privacy_masks"):
         for cam in getattr(scenario.artifacts, key):

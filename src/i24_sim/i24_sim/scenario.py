@@ -31,6 +31,10 @@ __all__ = [
 ]
 
 
+#: Longest scenario accepted (s): a day of traffic.
+MAX_DURATION_S = 24 * 3600.0
+
+
 class ScenarioError(I24Error, ValueError):
     """A scenario file is invalid; the message names the file and key."""
 
@@ -256,6 +260,9 @@ class Scenario:
 
     def validate(self) -> None:
         _positive("duration_s", self.duration_s)
+        if self.duration_s > MAX_DURATION_S:
+            raise ScenarioError(f"duration_s: at most {MAX_DURATION_S:g} s (a day), got "
+                                f"{self.duration_s:g}")
         _positive("fps", self.fps)
         if self.fps not in (1.0, 2.0, 5.0, 10.0, 15.0, 30.0):
             raise ScenarioError(f"fps: must be one of 1, 2, 5, 10, 15, 30, got {self.fps}")
@@ -313,9 +320,20 @@ def _convert(hint: Any, value: Any, name: str) -> Any:
             for v in value.values())
         value = {str(k): float(v) for k, v in value.items()} if ok else value
     if not ok:
-        raise ScenarioError(f"{name}: expected {getattr(hint, '__name__', hint)}, got "
-                            f"{value!r}")
+        hint_name = getattr(hint, "__name__", hint)
+        extra = ""
+        if hint in (int, float) and isinstance(value, str) and _is_number(value):
+            extra = f" (YAML reads {value} as text: write it as 1.0e+9 style or in full)"
+        raise ScenarioError(f"{name}: expected {hint_name}, got {value!r}{extra}")
     return value
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def load_scenario(path: str | Path | None = None, **overrides: Any) -> Scenario:

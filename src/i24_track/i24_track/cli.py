@@ -164,6 +164,8 @@ def _strict_json(doc: dict[str, object]) -> str:
 
 def _cmd_eval(argv: Sequence[str] | None) -> int:
     args = _eval_parser().parse_args(argv)
+    if args.json and not args.json.parent.is_dir():
+        raise I24Error(f"--json: folder {args.json.parent} does not exist")
     if args.x_range and not args.x_range[0] < args.x_range[1]:
         raise I24Error(f"--x-range: LO must be below HI, got {args.x_range[0]} "
                        f"{args.x_range[1]}")
