@@ -114,6 +114,7 @@ def _files(w: Path, bag: Path, tracks: Path) -> None:
     _write(r / "final_redactions.cpkl", pickle.dumps(_Evil()))
     _write(r / "track" / "GPS.cpkl", pickle.dumps([1, 2, 3]))
     _write(r / "track" / "SORT_results.cpkl", pickle.dumps([np.zeros((3, 4))]))
+    _write(w / "rel_text" / "annotations" / "final_manual.csv", b"\x93\x00\xff")
     d = w / "rel_classes" / "annotations"
     det = np.column_stack([np.arange(3) / 10, np.ones((3, 5)), np.full(3, 300.0),
                            np.ones(3)])
@@ -206,6 +207,8 @@ CASES: list[tuple[str, Main, str, str]] = [
      "final_gps.csv: missing column(s) roadway y"),
     ("i24v-value", i24v_main, "import {w}/rel --out {w}/o4 --only manual",
      "final_manual.csv: line 2: column 'timestamp'"),
+    ("i24v-not-text", i24v_main, "import {w}/rel_text --out {w}/o13 --only manual",
+     "final_manual.csv: not a text (UTF-8) CSV file"),
     ("i24v-shape", i24v_main, "import {w}/rel --out {w}/o5 --only homographies --roadway "
      "{bag}/calibration", "P_P01C01_EB.npy: shape (4, 4) is not 3 x 4"),
     ("i24v-no-roadway", i24v_main, "import {w}/rel --out {w}/o6 --only homographies",

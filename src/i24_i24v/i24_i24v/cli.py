@@ -164,7 +164,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
     parts = _parts(args.only)
     args.out.mkdir(parents=True)
     importer = _Importer(release, args.out, args.roadway, args.time_origin_ns, not args.quiet)
-    failed = []
+    failed, done = [], []
     for part in parts:
         why = release.missing(part)
         if why:
@@ -184,9 +184,11 @@ def _cmd_import(args: argparse.Namespace) -> int:
             importer.report["parts"][part] = {"error": str(exc)}
             print(f"i24-i24v: {part}: error: {exc}", file=sys.stderr)
             continue
+        done.append(part)
         print(f"i24-i24v: {part}: {summary} ({time.perf_counter() - t0:.1f} s)")
     (args.out / "import.json").write_text(json.dumps(importer.report, indent=1, default=str))
-    print(f"i24-i24v: wrote {args.out} ({len(parts) - len(failed)} of {len(parts)} parts)")
+    print(f"i24-i24v: wrote {args.out}: imported {', '.join(done) or 'nothing'}"
+          f"{'; failed ' + ', '.join(failed) if failed else ''}")
     return EXIT_USER_ERROR if failed else 0
 
 

@@ -62,6 +62,8 @@ def read_gps_csv(path: Path, columns: tuple[str, ...] = GPS_COLUMNS) -> Rows:
                                        "a number") from None
     except FileNotFoundError:
         raise I24Error(f"{path}: no such file") from None
+    except UnicodeDecodeError:
+        raise I24Error(f"{path}: not a text (UTF-8) CSV file") from None
     n = len(cols["id"])
     return {"id": np.array(cols["id"], np.int64), "t": np.array(cols["timestamp"]),
             "x": np.array(cols["roadway x"]), "y": np.array(cols["roadway y"]),
