@@ -21,9 +21,10 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
-            "i24-record = i24_msgs_py.nodes.record:main",
-            "i24-play = i24_msgs_py.nodes.play:main",
-            "i24-launch = i24_msgs_py.nodes.launch:main",
+            "i24-record = i24_msgs_py.entry:record",
+            "i24-play = i24_msgs_py.entry:play",
+            "i24-launch = i24_msgs_py.entry:launch",
+            "i24-bag = i24_msgs_py.bag_cli:main",
         ],
     },
 )

@@ -113,3 +113,20 @@ def test_cli_errors_are_one_line_without_traceback(tmp_path: Path, args: list[st
     assert result.returncode == 2
     assert message in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_play_warns_of_a_truncated_bag_and_strict_refuses_it(tmp_path: Path,
+                                                             ros_domain: int) -> None:
+    _write_source(tmp_path / "src")
+    cut = tmp_path / "cut.mcap"
+    data = (tmp_path / "src" / "src.mcap").read_bytes()
+    cut.write_bytes(data[:len(data) // 2])
+    lenient = _run([str(BIN / "i24-play"), str(cut), "--rate", "100"])
+    assert lenient.returncode == 0, lenient.stderr
+    assert f"i24-play: warning: {cut}: file ends early" in lenient.stderr
+    played = int(lenient.stdout.split("published ")[1].split(" ")[0])
+    assert 0 < played < N_MESSAGES
+    strict = _run([str(BIN / "i24-play"), str(cut), "--strict"])
+    assert strict.returncode == 2 and "Traceback" not in strict.stderr
+    assert f"i24-play: error: {cut}: the file was not closed" in strict.stderr
+    assert "published" not in strict.stdout

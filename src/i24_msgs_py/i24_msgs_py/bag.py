@@ -2,21 +2,26 @@
 
 * :class:`BagWriter` writes through ``rosbags`` (ros2msg schemas, RIHS01 type hashes equal to
   rosidl's), from raw CDR bytes (what an rclpy raw subscription hands over) or from containers
-  and ``rosbags`` messages, serialized with the i24 type store.
+  and ``rosbags`` messages, serialized with the i24 type store.  Every chunk carries its CRC-32
+  and is flushed to the file when it is closed; ``flush_s`` also closes one at least that often
+  (:mod:`~i24_msgs_py.mcap_writer`).
 * :class:`BagReader` reads a bag folder or a bare ``.mcap`` file with the forgiving
   :class:`~i24_msgs_py.mcap_stream.McapStream` (a truncated file yields every complete message
-  before the cut) and decodes with the schemas stored in the bag itself.
+  before the cut; a chunk that fails its CRC is skipped; both are named in
+  :attr:`BagReader.problems`, or raise :class:`BagError` with ``strict``) and decodes with the
+  schemas stored in the bag itself.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.rosbag2.errors import WriterError
 from rosbags.typesys import Stores, get_typestore
@@ -27,6 +32,7 @@ from i24_msgs_py.cdr import encode_roadway_boxes
 from i24_msgs_py.convert import MSG_TYPES, TypestoreBackend, from_msg, to_msg
 from i24_msgs_py.errors import BagError, I24Error, UnknownTypeError
 from i24_msgs_py.mcap_stream import McapChannel, McapMessage, McapSchema, McapStream
+from i24_msgs_py.mcap_writer import CrcMcapWriter, CrcWriter
 from i24_msgs_py.typestore import deserialize_cdr, i24_typestore, register_msgdefs
 
 __all__ = ["BagReader", "BagWriter", "RawMessage"]
@@ -51,15 +57,21 @@ class BagWriter:
             uncompressed bag: chunk compression is inside the storage format).
         typestore: type store for message definitions and serialization
             (default: Jazzy + ``i24_msgs``).
+        flush_s: close the open chunk (into the file) once its oldest message is
+            ``0.8 * flush_s`` old, checked on every write and by :meth:`flush_if_due` (a
+            recorder calls it while idle), so a killed writer loses at most ``flush_s``.
+            None: chunks close at 1 MiB only (offline writers).
     """
 
     def __init__(self, path: str | Path, *, compress: bool = True,
-                 typestore: Typestore | None = None) -> None:
+                 typestore: Typestore | None = None, flush_s: float | None = None) -> None:
         self.path = Path(path)
         self.store = typestore or i24_typestore()
         self._backend = TypestoreBackend(self.store)
+        self._flush_after = None if flush_s is None else 0.8 * flush_s
+        self._chunk_since: float | None = None  # monotonic time of the open chunk's 1st message
         try:
-            self._writer = Writer(self.path, version=8, storage_plugin=StoragePlugin.MCAP)
+            self._writer = CrcWriter(self.path, version=8, storage_plugin=StoragePlugin.MCAP)
             if compress:
                 self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
             self._writer.open()
@@ -89,6 +101,27 @@ class BagWriter:
             raise BagError(self.path, f"topic {topic} was not declared (add_topic)") from None
         self._writer.write(connection, int(log_time_ns), data)
         self.count += 1
+        if self._flush_after is not None:
+            if not self._storage().pending_messages:   # rosbags closed it at 1 MiB
+                self._chunk_since = None
+            elif self._chunk_since is None:
+                self._chunk_since = time.monotonic()
+            self.flush_if_due()
+
+    def _storage(self) -> CrcMcapWriter:
+        return self._writer.storage  # type: ignore[return-value]
+
+    def flush(self) -> None:
+        """Close the open chunk (if it holds messages): everything written is in the file."""
+        if self._writer.storage is not None:
+            self._storage().flush()
+        self._chunk_since = None
+
+    def flush_if_due(self) -> None:
+        """:meth:`flush` if the open chunk's oldest message is due (see ``flush_s``)."""
+        if (self._chunk_since is not None and self._flush_after is not None
+                and time.monotonic() - self._chunk_since >= self._flush_after):
+            self.flush()
 
     def write(self, topic: str, log_time_ns: int, message: Any, msgtype: str | None = None
               ) -> None:
@@ -153,29 +186,45 @@ def _mcap_files(path: Path) -> list[Path]:
 class BagReader:
     """Read a rosbag2 folder (or a bare ``.mcap`` file) without ROS.
 
+    Args:
+        path: the bag folder or ``.mcap`` file.
+        strict: a truncated file or a chunk that fails its CRC (or does not decompress) raises
+            :class:`BagError` instead of being reported in :attr:`problems` (a file whose
+            record framing is broken always raises).
+
     Attributes:
         files: the ``.mcap`` files, in order.
-        problems: what went wrong while reading (a truncated file, ...), one sentence each.
+        problems: what was not read (a truncated file, a skipped chunk, messages of a channel
+            whose definition was lost), one sentence each naming the file; a tool that reads
+            a bag prints them.
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, strict: bool = False) -> None:
         self.path = Path(path)
+        self.strict = strict
         self.files = _mcap_files(self.path)
         self.problems: list[str] = []
         self.store = get_reader_store()
         self._schemas: dict[int, McapSchema] = {}
         self._channels: dict[int, tuple[McapChannel, str]] = {}
 
+    def _report(self, problems: Iterable[str]) -> None:
+        for problem in problems:
+            if problem not in self.problems:   # a second pass finds the same ones
+                self.problems.append(problem)
+
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
         """Yield the messages (of ``topics`` if given) in file order."""
         wanted = None if topics is None else set(topics)
         for file in self.files:
-            stream = McapStream(file)
+            stream = McapStream(file, strict=self.strict)
             self._schemas, self._channels = {}, {}
+            orphans = 0
             for record in stream:
                 if isinstance(record, McapMessage):
                     channel = self._channels.get(record.channel_id)
                     if channel is None:
+                        orphans += 1
                         continue
                     topic = channel[0].topic
                     if wanted is None or topic in wanted:
@@ -184,8 +233,10 @@ class BagReader:
                     self._add_channel(record)
                 else:
                     self._schemas[record.id] = record
-            if stream.truncated:
-                self.problems.append(stream.truncated)
+            self._report(stream.problems)
+            if orphans:
+                self._report([f"{file}: {orphans} messages on channels without a definition "
+                              "(lost with a skipped chunk) were skipped"])
 
     def _add_channel(self, channel: McapChannel) -> None:
         schema = self._schemas.get(channel.schema_id)
@@ -214,11 +265,13 @@ class BagReader:
         out: dict[str, str] = {}
         for file in self.files:
             schemas: dict[int, str] = {}
-            for record in McapStream(file):
+            stream = McapStream(file, strict=self.strict)
+            for record in stream:
                 if isinstance(record, McapSchema):
                     schemas[record.id] = record.name
                 elif isinstance(record, McapChannel):
                     out[record.topic] = schemas.get(record.schema_id, "")
+            self._report(stream.problems)
         return out
 
     def decode(self, message: RawMessage) -> Any:

@@ -7,6 +7,7 @@ from collections.abc import Callable, Sequence
 
 from i24_msgs_py.env import configure_ros_environment
 from i24_msgs_py.errors import I24Error
+from i24_msgs_py.signals import Interrupted
 
 __all__ = ["EXIT_USER_ERROR", "run_cli"]
 
@@ -18,7 +19,9 @@ def run_cli(prog: str, main: Callable[[Sequence[str] | None], int],
     """Run ``main(argv)`` with the ROS environment defaults; map user errors to exit code 2.
 
     ``I24Error``, ``OSError`` and ``ValueError`` (bad files, fields, parameters) print
-    ``prog: error: ...``; ``KeyboardInterrupt`` exits 130.  Programming errors still raise.
+    ``prog: error: ...``; ``KeyboardInterrupt`` exits 130; a stop signal during start-up
+    (:class:`~i24_msgs_py.signals.Interrupted`) exits 0 with one line.  Programming errors
+    still raise.
     """
     configure_ros_environment()
     try:
@@ -28,3 +31,6 @@ def run_cli(prog: str, main: Callable[[Sequence[str] | None], int],
         return EXIT_USER_ERROR
     except KeyboardInterrupt:
         return 130
+    except Interrupted:
+        print(f"{prog}: stopped during start-up", file=sys.stderr)
+        return 0

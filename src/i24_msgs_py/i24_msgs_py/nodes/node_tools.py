@@ -1,11 +1,9 @@
 """Helpers every i24 node uses: declared, range-checked parameters; /diagnostics counters;
-a main() that spins a node with clean SIGINT/SIGTERM handling."""
+a main() that spins a node with clean SIGINT/SIGTERM handling (:mod:`i24_msgs_py.signals`)."""
 
 from __future__ import annotations
 
-import signal
 import sys
-import threading
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -22,6 +20,7 @@ from rclpy.signals import SignalHandlerOptions
 from i24_msgs_py.convert import from_msg
 from i24_msgs_py.env import configure_ros_environment
 from i24_msgs_py.errors import I24Error
+from i24_msgs_py.signals import Interrupted, StopSignals, install_stop_signals
 from i24_msgs_py.topics import DIAGNOSTICS_TOPIC
 
 __all__ = ["Diagnostics", "ParameterError", "declare", "run_node"]
@@ -98,11 +97,9 @@ class Diagnostics:
 
 
 def stop_on_signals() -> Callable[[], bool]:
-    """Install SIGINT / SIGTERM handlers; the returned function tells whether one arrived."""
-    event = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: event.set())
-    return event.is_set
+    """Install the SIGINT / SIGTERM handlers; the returned function tells whether one arrived."""
+    stop = install_stop_signals()
+    return lambda: stop.requested
 
 
 def decode_counted(msg: Any, diag: Diagnostics) -> Any | None:
@@ -120,21 +117,40 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
              done: Callable[[Node], bool] | None = None) -> int:
     """Init rclpy with ``argv`` (``--ros-args`` included), build the node, spin until SIGINT or
     SIGTERM (or until ``done(node)``, for a node that ends by itself), call ``on_shutdown``,
-    shut down.  A bad parameter exits 2 with one line."""
+    shut down.  A bad parameter exits 2 with one line.
+
+    The signal handlers go in first: a signal during ``rclpy.init`` or the node's construction
+    (its waits included) ends the start-up at once with exit code 0; a second signal kills
+    the process at once (even inside ``on_shutdown``)."""
+    stop = install_stop_signals()
     configure_ros_environment()
     rclpy.init(args=list(sys.argv if argv is None else argv),
                signal_handler_options=SignalHandlerOptions.NO)
-    stopped = stop_on_signals()
     try:
-        node = factory()
+        with stop.interrupting():
+            node = factory()
+    except Interrupted:
+        rclpy.try_shutdown()
+        print(f"{prog}: stopped during start-up", file=sys.stderr)
+        return 0
     except I24Error as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    try:
+        _spin(node, stop, on_shutdown, done)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _spin(node: Node, stop: StopSignals, on_shutdown: Callable[[Node], None] | None,
+          done: Callable[[Node], bool] | None) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stopped() and not (done is not None and done(node)):
+        while not stop.requested and not (done is not None and done(node)):
             executor.spin_once(timeout_sec=0.05)
         if on_shutdown is not None:
             on_shutdown(node)
@@ -142,10 +158,6 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
             executor.spin_once(timeout_sec=0.01)
     except ExternalShutdownException:
         pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
 
 
 def wait_for_subscriptions(topics: Sequence[str], timeout_s: float = 60.0,

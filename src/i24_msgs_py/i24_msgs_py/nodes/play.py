@@ -3,209 +3,44 @@
 Messages go out as the raw CDR bytes stored in the bag, in file order, each at its recorded
 log time scaled by ``--rate``.  ``--clock`` also publishes the bag time on ``/clock``.
 ``--video DIR`` plays an I24V release's ``video/`` folder instead, like a bag of its cameras'
-``/i24/<cam>/image/compressed`` topics (:class:`VideoFolder`).
+``/i24/<cam>/image/compressed`` topics (:class:`~i24_msgs_py.nodes.player.VideoFolder`).
+A truncated bag or a chunk that fails its CRC is reported (``--strict``: refused).  The first
+SIGINT / SIGTERM, at any moment (start-up too), stops playing cleanly; a second one kills.
 """
 
 from __future__ import annotations
 
 import argparse
-import array
-import signal
 import sys
-import time
-from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import rclpy
-from rclpy.duration import Duration
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
-from rclpy.signals import SignalHandlerOptions
-from rclpy.utilities import remove_ros_args
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CompressedImage
-
-from i24_msgs_py.bag import BagReader, RawMessage
 from i24_msgs_py.cli import run_cli
-from i24_msgs_py.convert import RCLPY
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.nodes.ros_types import message_class
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, image_topic
+from i24_msgs_py.signals import install_stop_signals
+
+if TYPE_CHECKING:
+    from i24_msgs_py.nodes.player import Player, PlayOptions, VideoFolder
 
 __all__ = ["PlayOptions", "Player", "VideoFolder", "main"]
 
-_NS = 1_000_000_000
-_LATCHED_TOPICS = {HOMOGRAPHY_TOPIC}
-_IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
+PROG = "i24-play"
+_ACK_TIMEOUT_S = 5.0
 
 
-@dataclass(frozen=True)
-class PlayOptions:
-    """What to play and how fast.
+def __getattr__(name: str) -> Any:
+    """``PlayOptions``, ``Player`` and ``VideoFolder`` live in :mod:`.player` (rclpy), loaded
+    on first use so that this entry point installs its signal handlers before rclpy loads."""
+    if name in ("PlayOptions", "Player", "VideoFolder"):
+        from i24_msgs_py.nodes import player
 
-    Attributes:
-        rate: playback speed factor (> 0); 1 = original timing.
-        start_offset: seconds after the first message to start at (>= 0).
-        duration: seconds of bag time to play (0 = to the end).
-        loop: start over at the end.
-        clock_hz: publish ``/clock`` at this rate (0 = not at all).
-        topics: only these topics (empty = all).
-        wait_for_subscribers: before playing, wait up to this many seconds until every topic
-            has a subscriber (0 = do not wait).
-    """
-
-    rate: float = 1.0
-    start_offset: float = 0.0
-    duration: float = 0.0
-    loop: bool = False
-    clock_hz: float = 0.0
-    topics: tuple[str, ...] = ()
-    wait_for_subscribers: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not self.rate > 0:
-            raise I24Error(f"--rate must be > 0, got {self.rate}")
-        for name in ("start_offset", "duration", "clock_hz", "wait_for_subscribers"):
-            if getattr(self, name) < 0:
-                raise I24Error(f"--{name.replace('_', '-')} must be >= 0, got "
-                               f"{getattr(self, name)}")
-
-
-class Player(Node):
-    """Publishes the messages of a :class:`BagReader` (or a :class:`VideoFolder`) on their
-    topics with bag timing."""
-
-    def __init__(self, reader: BagReader | VideoFolder, options: PlayOptions) -> None:
-        super().__init__("i24_player")
-        self.reader, self.options = reader, options
-        self.published = 0
-        self.stopped = False
-        topics = reader.topics()
-        missing = [t for t in options.topics if t not in topics]
-        if missing:
-            raise I24Error(f"{reader.path}: no topic {', '.join(missing)} in the bag "
-                           f"(has: {', '.join(sorted(topics))})")
-        self._pubs = {}
-        for topic, msgtype in topics.items():
-            if options.topics and topic not in options.topics:
-                continue
-            durability = (DurabilityPolicy.TRANSIENT_LOCAL if topic in _LATCHED_TOPICS
-                          else DurabilityPolicy.VOLATILE)
-            qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=durability,
-                             history=HistoryPolicy.KEEP_LAST, depth=1000)
-            self._pubs[topic] = self.create_publisher(message_class(msgtype), topic, qos)
-        self._clock = self.create_publisher(Clock, "/clock", 10) if options.clock_hz else None
-
-    def wait_for_subscribers(self) -> bool:
-        """Wait (at most ``options.wait_for_subscribers`` s) until every topic is subscribed."""
-        deadline = time.monotonic() + self.options.wait_for_subscribers
-        while time.monotonic() < deadline and not self.stopped:
-            if all(p.get_subscription_count() > 0 for p in self._pubs.values()):
-                return True
-            time.sleep(0.02)
-        return False
-
-    def _window(self) -> Iterator[RawMessage]:
-        first: int | None = None
-        start = int(self.options.start_offset * _NS)
-        end = int(self.options.duration * _NS) if self.options.duration else None
-        for msg in self.reader.messages(self._pubs):
-            if first is None:
-                first = msg.log_time_ns
-            offset = msg.log_time_ns - first
-            if offset < start:
-                continue
-            if end is not None and offset - start > end:
-                return
-            yield msg
-
-    def play_once(self) -> None:
-        """Publish the window once with the bag's timing."""
-        t0_bag: int | None = None
-        t0_wall = time.monotonic()
-        for msg in self._window():
-            if self.stopped:
-                return
-            if t0_bag is None:
-                t0_bag, t0_wall = msg.log_time_ns, time.monotonic()
-            target = t0_wall + (msg.log_time_ns - t0_bag) / _NS / self.options.rate
-            self._sleep_until(target, t0_bag, t0_wall)
-            self._pubs[msg.topic].publish(msg.data)
-            self.published += 1
-
-    def _sleep_until(self, target: float, t0_bag: int, t0_wall: float) -> None:
-        step = 1.0 / self.options.clock_hz if self._clock else 0.05
-        while not self.stopped:
-            now = time.monotonic()
-            if self._clock is not None:
-                bag_ns = t0_bag + int((now - t0_wall) * self.options.rate * _NS)
-                self._clock.publish(Clock(clock=_ros_time(bag_ns)))
-            if now >= target:
-                return
-            time.sleep(min(step, target - now))
-
-    def wait_for_acks(self, timeout_s: float) -> None:
-        """Block until reliable subscribers acknowledged everything (or ``timeout_s`` passes)."""
-        timeout = Duration(nanoseconds=int(timeout_s * _NS))
-        for pub in self._pubs.values():
-            pub.wait_for_all_acked(timeout)
-
-    def play(self) -> None:
-        """Play the window, again and again if ``loop``, until done or stopped."""
-        while not self.stopped:
-            self.play_once()
-            if not self.options.loop:
-                return
-
-
-class VideoFolder:
-    """An I24V release ``video/`` folder (``PXXCXX_<ns>.mkv``) read like a :class:`BagReader`.
-
-    One ``sensor_msgs/msg/CompressedImage`` topic per camera (``/i24/<cam>/image/compressed``);
-    the frames of all files merged in stamp order, each JPEG-encoded on the fly, with the
-    frame's container stamp (``i24_i24v.video``) as log time and ``header.stamp`` and the camera
-    id as ``header.frame_id``.
-
-    Args:
-        path: the folder.
-        cameras: only these cameras (None: all).
-        jpeg_quality: JPEG quality of the images (1 .. 100).
-    """
-
-    def __init__(self, path: str | Path, cameras: Sequence[str] | None = None,
-                 jpeg_quality: int = 90) -> None:
-        # i24_msgs_py is the base package: it needs the video core (av, cv2) only here
-        from i24_i24v.video import parse_video_name, release_videos
-
-        self.path, self.jpeg_quality, self.problems = Path(path), jpeg_quality, []
-        self._files = {image_topic(parse_video_name(f)[0]): f
-                       for f in release_videos(path, cameras)}
-
-    def topics(self) -> dict[str, str]:
-        """``{topic: msgtype}`` of the folder's cameras."""
-        return dict.fromkeys(self._files, _IMAGE_TYPE)
-
-    def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
-        """Yield the frames (of ``topics`` if given) as serialized messages, in stamp order."""
-        from i24_i24v.video import encode_jpeg, merge_videos
-
-        wanted = set(self._files if topics is None else topics)
-        for camera, frame in merge_videos(f for t, f in self._files.items() if t in wanted):
-            msg = CompressedImage(format="jpeg", data=array.array(
-                "B", encode_jpeg(frame.image, self.jpeg_quality)))
-            msg.header.stamp, msg.header.frame_id = _ros_time(frame.stamp_ns), camera
-            yield RawMessage(image_topic(camera), _IMAGE_TYPE, frame.stamp_ns,
-                             serialize_message(msg))
-
-
-def _ros_time(stamp_ns: int):
-    return RCLPY.new("builtin_interfaces/msg/Time", sec=stamp_ns // _NS, nanosec=stamp_ns % _NS)
+        return getattr(player, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="i24-play", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
     p.add_argument("bag", type=Path, nargs="?", help="rosbag2 folder or .mcap file")
     p.add_argument("--video", type=Path, metavar="DIR",
                    help="play an I24V release's video/ folder (PXXCXX_<ns>.mkv) instead")
@@ -220,44 +55,62 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--topics", nargs="+", default=(), help="only these topics")
     p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds until every topic has a subscriber")
+    p.add_argument("--strict", action="store_true", help="refuse a truncated bag or a chunk "
+                   "that fails its CRC (default: play what is readable and warn)")
     return p
 
 
 def _play(argv: Sequence[str] | None) -> int:
+    stop = install_stop_signals()
+    from rclpy.utilities import remove_ros_args
+
     full = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(remove_ros_args(["prog", *full])[1:])  # --ros-args: rclpy's
+    if (args.bag is None) == (args.video is None):
+        raise I24Error("give either a BAG or --video DIR")
+    if args.strict and args.video:
+        raise I24Error("--strict applies to a BAG, not to --video")
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from i24_msgs_py.bag import BagReader
+    from i24_msgs_py.nodes.player import Player, PlayOptions, VideoFolder
+
     options = PlayOptions(rate=args.rate, start_offset=args.start, duration=args.duration,
                           loop=args.loop, clock_hz=args.clock, topics=tuple(args.topics),
                           wait_for_subscribers=args.wait_for_subscribers)
-    if (args.bag is None) == (args.video is None):
-        raise I24Error("give either a BAG or --video DIR")
-    reader = VideoFolder(args.video) if args.video else BagReader(args.bag)
     rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     try:
-        player = Player(reader, options)
-
-        def on_signal(signum: int, _frame: object) -> None:
-            player.stopped = True
-
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, on_signal)
-        if options.wait_for_subscribers and not player.wait_for_subscribers():
-            print("i24-play: warning: not every topic has a subscriber; playing anyway",
-                  file=sys.stderr)
-        player.play()
-        player.wait_for_acks(timeout_s=5.0)
-        player.destroy_node()
+        with stop.interrupting():
+            reader = (VideoFolder(args.video) if args.video
+                      else BagReader(args.bag, strict=args.strict))
+            player = Player(reader, options, lambda: stop.requested)
+        _run(player)
     finally:
         rclpy.try_shutdown()
     for problem in reader.problems:
-        print(f"i24-play: warning: {problem}", file=sys.stderr)
-    print(f"i24-play: published {player.published} messages from {reader.path}", flush=True)
+        print(f"{PROG}: warning: {problem}", file=sys.stderr)
+    print(f"{PROG}: published {player.published} messages from {reader.path}", flush=True)
     return 0
 
 
+def _run(player: Player) -> None:
+    """Wait for subscribers (if asked), play, wait for the acknowledgements."""
+    try:
+        if (player.options.wait_for_subscribers and not player.wait_for_subscribers()
+                and not player.stopped):
+            print(f"{PROG}: warning: not every topic has a subscriber; playing anyway",
+                  file=sys.stderr)
+        player.play()
+        player.wait_for_acks(timeout_s=_ACK_TIMEOUT_S)
+    finally:
+        player.destroy_node()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``i24-play``."""
-    return run_cli("i24-play", _play, argv)
+    """Entry point of ``i24-play``: the signal handlers go in before anything heavy."""
+    install_stop_signals()
+    return run_cli(PROG, _play, argv)
 
 
 if __name__ == "__main__":
