@@ -101,6 +101,9 @@ def _files(w: Path, bag: Path, tracks: Path) -> None:
     shutil.copytree(tracks, t / "cut")
     mcap = next((t / "cut").glob("*.mcap"))
     mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    shutil.copytree(bag, w / "cutbag")
+    mcap = next((w / "cutbag").glob("*.mcap"))
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 2 // 3])
     shutil.copytree(tracks, t / "other")
     (t / "other" / "source.json").write_text(json.dumps({"scenario": "other/seed 9"}))
     r = w / "rel" / "annotations"
@@ -169,6 +172,8 @@ CASES: list[tuple[str, Main, str, str]] = [
     ("track-no-bag", main_track, "{w}/nothing --out {w}/o1", "no such file or folder"),
     ("track-out-exists", main_track, "{bag} --out {w}/existing --quiet", "exists"),
     ("track-step", main_track, "{bag} --out {w}/o1 --step-s 5", "--step-s must be in [0, 1]"),
+    ("track-strict", main_track, "{w}/cutbag --out {w}/o1 --quiet --strict", "truncated"),
+    ("bench-cut-truth", main_bench, "{w}/cutbag --out {w}/o1 --quiet", "the truth must be whole"),
     ("track-tracker", main_track, "{bag} --out {w}/o1 --tracker best", "invalid choice"),
     ("track-calibration", main_track, "{bag} --out {w}/o1 --calibration {w}/scen",
      "not a calibration folder"),
@@ -278,3 +283,12 @@ def test_bad_input(world: World, case: tuple[str, Main, str, str],
     assert not lost, f"{name}: changed or lost {lost[:3]}"
     for out_dir in ("o1", "o2"):
         assert not (world.root / out_dir).exists(), f"{name}: left {out_dir}"
+
+
+def test_a_truncated_detection_bag_is_tracked_with_a_warning(world: World, tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]
+                                                             ) -> None:
+    assert main_track([str(world.root / "cutbag"), "--out", str(tmp_path / "t"),
+                       "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "warning:" in err and "ends early" in err and "--strict refuses it" in err

@@ -29,18 +29,20 @@ _Pending = dict[int, tuple[Calibration, list[int], list[ImageBoxesArray]]]
 def roadway_steps(bag: str | Path, calibration: Calibration,
                   stats: ProjectionStats | None = None,
                   homographies: Iterable[HomographyRecord] = (),
-                  step_s: float = 0.0, progress: bool = False) -> list[Step]:
+                  step_s: float = 0.0, progress: bool = False,
+                  strict: bool = False) -> list[Step]:
     """Every camera's detections of a bag projected and grouped into tracker steps.
 
     ``step_s``: 0 groups the messages of equal stamps (synchronized cameras), else those of
     each clock-aligned ``step_s`` interval, every box keeping its own stamp.
     ``homographies``: time-indexed records (e.g. a re-estimated series) used where they
     cover a stamp, the calibration's own H / P elsewhere (the homography service's rule).
-    ``progress``: a progress bar over the bag's box messages."""
+    ``progress``: a progress bar over the bag's box messages.  ``strict``: a truncated bag or
+    a bad chunk is an error (else it is reported in ``stats.problems``)."""
     timed = TimedCalibration(calibration,
                              HomographyStore.with_reference(calibration, homographies))
     topics = [boxes_topic(c) for c in calibration.camera_ids]
-    reader = BagReader(bag)
+    reader = BagReader(bag, strict=strict)
     counts = reader.message_counts()
     # messages under the same homographies are projected together, then put back in order
     parts: list[RoadwayBoxesArray | None] = []
@@ -61,6 +63,8 @@ def roadway_steps(bag: str | Path, calibration: Calibration,
         if len(parts) % _BATCH_MESSAGES == 0:
             _project_pending(pending, parts, stats)
     _project_pending(pending, parts, stats)
+    if stats is not None:
+        stats.problems.extend(reader.problems)
     return group_steps([p for p in parts if p is not None], int(round(step_s * 1e9)))
 
 
@@ -70,14 +74,18 @@ def has_roadway_detections(bag: str | Path) -> bool:
     return ROADWAY_BOXES_TOPIC in BagReader(bag).topics()
 
 
-def roadway_detection_steps(bag: str | Path, step_s: float = 0.0,
-                            progress: bool = False) -> list[Step]:
+def roadway_detection_steps(bag: str | Path, step_s: float = 0.0, progress: bool = False,
+                            strict: bool = False,
+                            stats: ProjectionStats | None = None) -> list[Step]:
     """A bag's roadway detections (already in roadway coordinates: nothing to project)
-    grouped into tracker steps as :func:`roadway_steps` does."""
-    reader = BagReader(bag)
+    grouped into tracker steps as :func:`roadway_steps` does (``strict``, ``stats``: as
+    there)."""
+    reader = BagReader(bag, strict=strict)
     total = reader.message_counts().get(ROADWAY_BOXES_TOPIC)
     frames = [boxes for _, boxes in tqdm(reader.arrays([ROADWAY_BOXES_TOPIC]), total=total,
                                          desc="reading", unit="msg", disable=not progress)]
+    if stats is not None:
+        stats.problems.extend(reader.problems)
     return group_steps(frames, int(round(step_s * 1e9)))
 
 

@@ -1,7 +1,7 @@
 """Command lines of i24_track.
 
     i24-track BAG --tracker NAME --out TRACKS [--calibration DIR] [--homographies SERIES]
-              [--step-s SECONDS] [--quiet]
+              [--step-s SECONDS] [--quiet] [--strict]
     i24-eval TRACKS (--truth BAG | --gps BAG) [--detections BAG] [--x-range LO HI]
              [--json FILE] [--plots DIR] [--allow-truncated] [--drop-nonfinite] [--force]
     i24-bench-trackers BAG --out DIR [--trackers NAME ...] [--truth BAG] [--quiet]
@@ -67,19 +67,25 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
 
 
 def _steps(bag: Path, calibration: Path | None, homographies: Sequence[Path] = (),
-           step_s: float = 0.0, progress: bool = True) -> tuple[list[Step], ProjectionStats]:
+           step_s: float = 0.0, progress: bool = True, strict: bool = False
+           ) -> tuple[list[Step], ProjectionStats]:
     """The bag's detections as roadway steps (what every tracker then runs on): per-camera
-    image boxes projected with the calibration, or fused roadway boxes as they are."""
+    image boxes projected with the calibration, or fused roadway boxes as they are.  A
+    truncated bag or a bad chunk is a warning (``strict``: an error)."""
     stats = ProjectionStats()
     if calibration is None and has_roadway_detections(bag):
         if homographies:
             raise I24Error(f"{bag}: holds roadway detections already; --homographies applies "
                            "to per-camera image boxes only")
-        return roadway_detection_steps(bag, step_s, progress), stats
-    cal = Calibration.load(calibration or bag / "calibration")
-    records = [r for path in homographies
-               for _, r in BagReader(path).arrays([HOMOGRAPHY_TOPIC])]
-    return roadway_steps(bag, cal, stats, records, step_s, progress), stats
+        steps = roadway_detection_steps(bag, step_s, progress, strict, stats)
+    else:
+        cal = Calibration.load(calibration or bag / "calibration")
+        records = [r for path in homographies
+                   for _, r in BagReader(path, strict=strict).arrays([HOMOGRAPHY_TOPIC])]
+        steps = roadway_steps(bag, cal, stats, records, step_s, progress, strict)
+    for problem in stats.problems:
+        print(f"warning: {problem} (--strict refuses it)", file=sys.stderr)
+    return steps, stats
 
 
 def _track(steps: list[Step], name: str, truth: list[TracksArray] | None,
@@ -113,11 +119,13 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
                         "form one step, each compared at its own stamp (default 0: one step "
                         "per stamp)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse a truncated bag or a chunk that fails its CRC (default: warn)")
     args = p.parse_args(argv)
     if not 0.0 <= args.step_s <= 1.0:
         raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
     steps, stats = _steps(args.bag, args.calibration, args.homographies, args.step_s,
-                          progress=not args.quiet)
+                          progress=not args.quiet, strict=args.strict)
     truth = load_truth(args.bag) if args.tracker == "oracle" else None
     tracks, seconds, n_boxes = _track(steps, args.tracker, truth, progress=not args.quiet)
     _write_tracks(args.out, tracks)
@@ -225,6 +233,8 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     p.add_argument("--step-s", type=float, default=0.0, metavar="SECONDS",
                    help="tracker step for unsynchronized detections (as i24-track)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse a truncated bag or a chunk that fails its CRC (default: warn)")
     args = p.parse_args(argv)
     if not 0.0 <= args.step_s <= 1.0:
         raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
@@ -237,7 +247,7 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
              "|---|---|---|---|---|---|---|---|---|---|"]
     results = {}
     steps, _ = _steps(args.bag, None, step_s=args.step_s,   # once, for every tracker
-                      progress=not args.quiet)
+                      progress=not args.quiet, strict=args.strict)
     for name in args.trackers:
         tracks, seconds, n_boxes = _track(steps, name, truth, progress=not args.quiet)
         s = score_tracks(truth, tracks, x_range) if det_range is None else \

@@ -26,11 +26,13 @@ _EXTENT_MARGIN_FT = 20.0
 
 @dataclass
 class ProjectionStats:
-    """Counts of what happened to the boxes (mutable accumulator, one per caller)."""
+    """Counts of what happened to the boxes (mutable accumulator, one per caller), and what
+    the bag reader reported on the way (a truncated file, a chunk that failed its CRC)."""
 
     boxes_in: int = 0
     boxes_out: int = 0
     dropped: dict[str, int] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
 
     def drop(self, reason: str, n: int) -> None:
         if n:
