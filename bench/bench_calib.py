@@ -6,9 +6,12 @@ height fit, back/front centres to the median, sizes).  Prints boxes/s, median of
 Target (issue 3): >= 500,000 boxes/s; the whole instrument makes ~34,400 detections/s.
 Then the same boxes as camera frames of ``--per-frame`` boxes: one projection call per frame
 (the roadway projection node's path) against all frames in one call (offline batch
-tracking's ``project_image_frames``).
+tracking's ``project_image_frames``; ``--no-frames`` skips it).  Last, the closest-point
+search alone (points/s) on the trusted range of the median and around the stored spline's
+kink (x 25,800-26,900 ft, where the search must fall back to its global stage).
 
     .venv/bin/python bench/bench_calib.py [--boxes 200000] [--runs 7] [--per-frame 5]
+        [--no-frames] [--points 400000]
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from i24_calib.calibration import Calibration
+from i24_calib.calibration import Calibration, parse_side_name
 from i24_calib.refit import refit_side
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_track.projection import project_image_boxes, project_image_frames
@@ -37,14 +40,16 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=7)
     parser.add_argument("--side", default="P10C01_EB")
     parser.add_argument("--per-frame", type=int, default=5, help="boxes per camera frame")
+    parser.add_argument("--no-frames", action="store_true", help="skip the per-frame part")
+    parser.add_argument("--points", type=int, default=400_000,
+                        help="points of the closest-point part")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     t0 = time.perf_counter()
     cal = Calibration.load(DATA / "calibration_P01_P40")
     print(f"calibration loaded in {time.perf_counter() - t0:.2f} s "
           f"({len(cal.sides)} camera-sides)")
-    camera, _, d = args.side.rpartition("_")
-    direction = 1 if d == "EB" else -1
+    camera, direction = parse_side_name(args.side, "--side")
     side = refit_side(cal.side(camera, direction)).side
     cal = Calibration(cal.roadway, {side.name: side}, cal.class_sizes)
     x0, x1, y0, y1 = side.extent or (0, 1000, 12, 60)
@@ -67,7 +72,9 @@ def main() -> None:
     print(f"valid {ok.mean():.4f}, max |x error| {err:.2e} ft")
     print(f"ratio to the whole instrument's {INSTRUMENT_DET_PER_S:,.0f} detections/s: "
           f"{med / INSTRUMENT_DET_PER_S:.1f}x; target 500,000 boxes/s")
-    frames_of(cal, camera, corners, args.per_frame, args.runs)
+    if not args.no_frames:
+        frames_of(cal, camera, corners, args.per_frame, args.runs)
+    closest_points(cal, args.points, args.runs)
 
 
 def frames_of(cal: Calibration, camera: str, corners: np.ndarray, per_frame: int,
@@ -90,6 +97,23 @@ def frames_of(cal: Calibration, camera: str, corners: np.ndarray, per_frame: int
               f"{len(frames) / statistics.median(times):,.0f} frames/s, {rates[name]:,.0f} "
               f"boxes/s")
     print(f"  frames together / per frame: {rates['frames together'] / rates['per frame']:.1f}x")
+
+
+def closest_points(cal: Calibration, n: int, runs: int) -> None:
+    """Closest points on the median: trusted range and the kink's neighbourhood."""
+    curve = cal.roadway.curve
+    rng = np.random.default_rng(1)
+    for label, (x0, x1), off in (("trusted x 0-21,500", (1.0, 21_500.0), 80.0),
+                                 ("kink x 25,800-26,900", (25_800.0, 26_900.0), 120.0)):
+        pos, _, normal = curve.frame(rng.uniform(x0, x1, n))
+        pts = pos + rng.uniform(-off, off, n)[:, None] * normal
+        times = []
+        for _ in range(runs):
+            t = time.perf_counter()
+            cp = curve.closest(pts)
+            times.append(time.perf_counter() - t)
+        print(f"closest point, {label}, |y| <= {off:.0f} ft, {n:,} points, median of {runs}: "
+              f"{n / statistics.median(times):,.0f} points/s; valid {(cp.reason == 0).mean():.4f}")
 
 
 if __name__ == "__main__":

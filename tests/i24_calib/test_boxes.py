@@ -3,14 +3,26 @@ bad boxes are flagged, never converted silently."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from i24_calib.boxes import image_to_state_boxes
+from i24_calib.boxes import (
+    BOTTOM,
+    TOP,
+    StateBoxes,
+    image_to_state_boxes,
+    roadway_to_state_corners,
+    state_to_roadway_boxes,
+)
 from i24_calib.calibration import Calibration, CameraSide
+from i24_calib.curve import MedianCurve
+from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
+from i24_msgs_py.classes import MEAN_SIZE_FT, VehicleClass
 from i24_msgs_py.errors import I24Error
 
 
@@ -102,3 +114,74 @@ def test_height_fit_recovers_the_height(circle_calibration: Calibration) -> None
     corners, _ = circle_calibration.roadway_to_image("P01C01", 1, *box)
     state = image_to_state_boxes(corners, side.h, side.p)
     np.testing.assert_allclose(state.height, heights, atol=1e-8)
+
+
+# -- length as arc length, on a curve whose parameter is not arc length ----------------------
+def _slowed_circle(radius: float = 3000.0, length: float = 4000.0, wobble: float = 0.3,
+                   period: float = 400.0
+                   ) -> tuple[RoadwaySystem, Callable[[np.ndarray], np.ndarray]]:
+    """A circle whose parameter u runs at dS/du = 1 + wobble cos(2 pi u / period) (0.7-1.3);
+    returns the system and S(u) (exact arc length)."""
+    def arc(u: np.ndarray) -> np.ndarray:
+        return u + wobble * period / (2 * np.pi) * np.sin(2 * np.pi * u / period)
+
+    u = np.arange(0.0, length + 0.5)
+    theta = arc(u) / radius
+    speed = 1 + wobble * np.cos(2 * np.pi * u / period)
+    pts = np.column_stack([1.77e6 + radius * np.sin(theta), 6.2e5 + radius * (1 - np.cos(theta))])
+    tan = np.column_stack([np.cos(theta), np.sin(theta)]) * speed[:, None]
+    return RoadwaySystem(MedianCurve(pts, tan), eb_side=1), arc
+
+
+def test_length_is_arc_length_not_a_parameter_difference() -> None:
+    system, arc = _slowed_circle()
+    u_back, length, y, width = 1000.0, 40.0, 30.0, 6.0
+    grid = np.arange(900.0, 1100.0, 1e-4)
+    u_front = np.interp(arc(u_back) + length, arc(grid), grid)   # the foot 40 ft further on
+    assert abs((u_front - u_back) - length) > 5.0                # du is far from the length
+    pos, _, normal = system.curve.frame(np.array([u_front, u_back]))
+    centre = pos + y * normal
+    half = 0.5 * width * normal
+    # fbr fbl bbr bbl; EB (left of the curve) drives with the median (left side) at -normal
+    footprint = np.stack([centre[0] + half[0], centre[0] - half[0],
+                          centre[1] + half[1], centre[1] - half[1]])[None]
+    boxes = StateBoxes(footprint, np.array([5.0]), np.zeros(1, np.uint8))
+    rb = state_to_roadway_boxes(boxes, system)
+    assert rb.reason[0] == 0
+    assert rb.x[0] == pytest.approx(u_back, abs=1e-6)
+    assert rb.length[0] == pytest.approx(length, abs=1e-3)
+    assert rb.width[0] == pytest.approx(width, abs=1e-3)
+    corners, reason = roadway_to_state_corners(rb.x, rb.y, rb.length, rb.width, rb.height,
+                                               rb.direction, system)
+    assert reason[0] == 0
+    np.testing.assert_allclose(corners[0, :4, :2], footprint[0], atol=1e-3)
+
+
+def test_curve_arc_length_inverts() -> None:
+    system, arc = _slowed_circle()
+    curve = system.curve
+    u = np.array([3.7, 1000.0, 2345.6, 3999.0])
+    np.testing.assert_allclose(curve.arc_length_at(u), arc(u), atol=1e-6)
+    np.testing.assert_allclose(curve.param_at_arc(arc(u)), u, atol=1e-9)
+    assert curve.arc_length(1000.0, 1400.0) == pytest.approx(arc(1400.0) - arc(1000.0), abs=1e-6)
+
+
+# -- a negative fitted height falls back to the class height ---------------------------------
+def test_negative_height_takes_the_class_height(circle_calibration: Calibration) -> None:
+    box = _box(2250.0, 30.0, 20.0, 6.0, 5.0, 1)
+    good, _ = circle_calibration.roadway_to_image("P01C01", 1, *box)
+    upside = good.copy()
+    upside[:, TOP] = 2 * good[:, BOTTOM] - good[:, TOP]         # tops drawn below the bottoms
+    corners = np.concatenate([good, upside])
+    refused = circle_calibration.image_to_roadway("P01C01", 1, corners)
+    assert refused.reason.tolist() == [Invalid.OK, Invalid.DEGENERATE]
+    kept = circle_calibration.image_to_roadway("P01C01", 1, corners,
+                                               classes=np.array([VehicleClass.SEDAN] * 2))
+    assert kept.reason.tolist() == [Invalid.OK, Invalid.OK]
+    assert kept.height_from_class.tolist() == [False, True]
+    assert int(kept.height_from_class.sum()) == 1              # counted
+    assert kept.height[1] == pytest.approx(MEAN_SIZE_FT[VehicleClass.SEDAN][2])
+    np.testing.assert_allclose([kept.x[1], kept.y[1], kept.length[1], kept.width[1]],
+                               [2250.0, 30.0, 20.0, 6.0], atol=0.01)
+    with pytest.raises(I24Error, match="unknown vehicle class id 42"):
+        circle_calibration.image_to_roadway("P01C01", 1, corners, classes=np.array([0, 42]))

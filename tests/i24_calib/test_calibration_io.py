@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from i24_calib.calibration import Calibration, load_class_sizes
+from i24_calib.calibration import Calibration, load_class_sizes, parse_side_name
 from i24_msgs_py.classes import MEAN_SIZE_FT, VehicleClass
 from i24_msgs_py.errors import I24Error
 
@@ -52,3 +53,62 @@ def test_class_sizes_from_the_fitted_parameters(i24_data: Path) -> None:
     assert len(sizes) == 8
     for cls, size in MEAN_SIZE_FT.items():  # the embedded copy of the class table
         assert sizes[cls] == pytest.approx(size, abs=1e-5)
+
+
+# -- strict camera-side names and extents lines ---------------------------------------------
+def i24_layout(folder: Path, sides: dict[str, object], extents: str | None = None) -> Path:
+    """A minimal I-24 MOTION layout: a straight 1,000 ft median, ``sides``, extents text."""
+    folder.mkdir(parents=True, exist_ok=True)
+    x0, y0 = 1.77e6, 6.2e5
+    tck = {"t": [0.0] * 4 + [1000.0] * 4, "k": 3,
+           "c": [[x0 + 1000.0 * k / 3 for k in range(4)], [y0] * 4]}
+    (folder / "splines.json").write_text(json.dumps({"median_tck": tck}))
+    (folder / "correspondences.json").write_text(json.dumps(sides))
+    if extents is not None:
+        (folder / "camera_extents.config").write_text(extents)
+    return folder
+
+
+@pytest.mark.parametrize("name", ["P08C01_eb", "P08C01", "P08C01_EBX", "_EB", "P8C1_WB"])
+def test_side_names_are_parsed_strictly(tmp_path: Path, name: str) -> None:
+    folder = i24_layout(tmp_path, {name: {}})
+    with pytest.raises(I24Error, match=rf"correspondences.json: camera-side '{name}' is not of "
+                                       "the form PxxCxx_EB or PxxCxx_WB"):
+        Calibration.load(folder)
+    with pytest.raises(I24Error, match=rf"--side: camera-side '{name}'"):
+        parse_side_name(name, "--side")
+    assert parse_side_name("P08C01_WB", "x") == ("P08C01", -1)
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("P01C01_EB=1,2,3,4\nP01C02_EB=1,2,3\n", r"camera_extents.config line 2: expected "
+                                             r"NAME=xmin,xmax,ymin,ymax, got 'P01C02_EB=1,2,3'"),
+    ("# comment\n\nP01C01_eb=1,2,3,4\n", r"camera_extents.config line 3: camera-side "
+                                          r"'P01C01_eb'"),
+    ("P01C01_EB=1,2,x,4\n", r"camera_extents.config line 1: not a number"),
+    ("P01C01_EB 1,2,3,4\n", r"camera_extents.config line 1: expected NAME="),
+])
+def test_bad_extents_lines_name_the_line(tmp_path: Path, text: str, message: str) -> None:
+    with pytest.raises(I24Error, match=message):
+        Calibration.load(i24_layout(tmp_path, {}, text))
+
+
+def test_own_format_side_keys_must_match(circle_calibration: Calibration, tmp_path: Path) -> None:
+    circle_calibration.save(tmp_path / "cal")
+    path = tmp_path / "cal" / "calibration.json"
+    doc = json.loads(path.read_text())
+    sides = doc["sides"]
+    doc["sides"] = {"P01C01_EB": sides["P01C01_WB"]}
+    path.write_text(json.dumps(doc))
+    with pytest.raises(I24Error, match=r"calibration.json: side P01C01_EB: camera_id 'P01C01' "
+                                       r"and direction -1 do not match its name"):
+        Calibration.load(tmp_path / "cal")
+    doc["sides"] = {"p01c01_wb": sides["P01C01_WB"]}
+    path.write_text(json.dumps(doc))
+    with pytest.raises(I24Error, match=r"calibration.json: camera-side 'p01c01_wb'"):
+        Calibration.load(tmp_path / "cal")
+    del sides["P01C01_WB"]["h"]
+    doc["sides"] = {"P01C01_WB": sides["P01C01_WB"]}
+    path.write_text(json.dumps(doc))
+    with pytest.raises(I24Error, match=r"side P01C01_WB: bad or missing field \(KeyError\('h'\)"):
+        Calibration.load(tmp_path / "cal")

@@ -64,3 +64,17 @@ def test_frames_projected_together_equal_each_alone(circle_calibration: Calibrat
     other = ImageBoxesArray(stamp_ns=0, camera_id="P01C02")
     with pytest.raises(I24Error, match="several cameras"):
         project_image_frames([frames[0], other], circle_calibration)
+
+
+def test_a_negative_fitted_height_takes_the_class_height(circle_calibration: Calibration
+                                                         ) -> None:
+    c, _ = circle_calibration.roadway_to_image(
+        "P01C01", 1, np.array([2250.0, 2270.0]), np.array([30.0, 30.0]), np.array([15.0, 15.0]),
+        np.array([6.0, 6.0]), np.array([-3.0, 5.0]), np.array([1, 1]))   # tops below bottoms
+    stats = ProjectionStats()
+    out = project_image_boxes(ImageBoxesArray(stamp_ns=1, camera_id="P01C01", corners=c,
+                                              classes=[4, 0], confidences=[0.9, 0.9]),
+                              circle_calibration, stats)
+    assert len(out) == 2 and stats.height_from_class == 1
+    semi = circle_calibration.class_heights(np.array([4]))[0]
+    assert out.height[0] == pytest.approx(semi) and out.height[1] == pytest.approx(5.0, abs=0.1)

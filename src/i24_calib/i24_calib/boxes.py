@@ -6,10 +6,14 @@ left/right are as seen by the driver, so "left" faces the median in both directi
 * image -> state plane (App. 1.2, steps i-v): the four bottom corners go to the road plane
   through H; the height is the h minimizing the image distance between the top corners and
   P applied to the footprint raised by h (algebraic least squares start, Gauss-Newton steps).
+  A fitted height <= 0 (top corners below the footprint: a bad top, not a bad box) falls
+  back to the box's class height where one is given, and is counted (``height_from_class``).
 * state plane <-> roadway (eq. 7-13): the back- and front-bottom-centres go to roadway
-  coordinates; x is the back-bottom-centre's, y the mean of both centres', l their distance
-  along x, w the mean left-right corner separation along the local normal.  The inverse
-  builds the 8 corners of the roadway rectangle (exact on curves: each corner separately).
+  coordinates; x is the back-bottom-centre's, y the mean of both centres', l the arc length
+  of the median between their feet, S(x_f) - S(x_b) (not x_f - x_b: the spline parameter is
+  not arc length everywhere), w the mean left-right corner separation along the local
+  normal.  The inverse builds the 8 corners of the roadway rectangle (exact on curves: each
+  corner separately; the front at the x whose arc length is S(x) + l, eq. 13).
 """
 
 from __future__ import annotations
@@ -47,11 +51,17 @@ class StateBoxes:
         footprint: (N, 4, 2) state plane ft, corners fbr, fbl, bbr, bbl.
         height: (N,) ft.
         reason: (N,) uint8 validity codes.
+        height_from_class: (N,) bool, the fitted height was <= 0 and the class height used.
     """
 
     footprint: np.ndarray
     height: np.ndarray
     reason: np.ndarray
+    height_from_class: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.height_from_class is None:
+            object.__setattr__(self, "height_from_class", np.zeros(len(self.height), bool))
 
 
 @dataclass(frozen=True)
@@ -59,9 +69,11 @@ class RoadwayBoxSet:
     """Boxes in roadway coordinates, back-bottom-centre reference, all ft.
 
     Attributes:
-        x, y, length, width, height: (N,) float64.
+        x, y, length, width, height: (N,) float64 (length: arc length along the median).
         direction: (N,) int8, +1 EB, -1 WB.
         reason: (N,) uint8 validity codes.
+        height_from_class: (N,) bool, valid boxes whose height is their class height (the
+            fitted one was <= 0); ``height_from_class.sum()`` counts them.
     """
 
     x: np.ndarray
@@ -71,6 +83,11 @@ class RoadwayBoxSet:
     height: np.ndarray
     direction: np.ndarray
     reason: np.ndarray
+    height_from_class: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.height_from_class is None:
+            object.__setattr__(self, "height_from_class", np.zeros(len(self.x), bool))
 
 
 def _fit_height(p: np.ndarray, footprint: np.ndarray, tops: np.ndarray) -> np.ndarray:
@@ -100,8 +117,14 @@ def _polygon_area(quad: np.ndarray) -> np.ndarray:
                         - (x[:, 1] - x[:, 2]) * (y[:, 0] - y[:, 3]))
 
 
-def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray) -> StateBoxes:
-    """Image boxes (N, 8, 2) px -> footprints on the road plane and heights (App. 1.2)."""
+def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
+                         class_height: np.ndarray | None = None) -> StateBoxes:
+    """Image boxes (N, 8, 2) px -> footprints on the road plane and heights (App. 1.2).
+
+    Args:
+        class_height: (N,) ft, each box's class height, used where the fitted height is
+            <= 0 (None: such boxes are DEGENERATE).
+    """
     c = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
     finite = np.isfinite(c).all(axis=(1, 2))
     if not finite.all():
@@ -109,6 +132,10 @@ def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray) -> S
     with np.errstate(divide="ignore", invalid="ignore"):
         footprint, _ = apply_homography(h, c[:, BOTTOM])
         height = _fit_height(p, footprint, c[:, TOP])
+    from_class = np.zeros(len(c), dtype=bool)
+    if class_height is not None:
+        from_class = np.isfinite(height) & ~(height > 0)
+        height = np.where(from_class, np.asarray(class_height, dtype=np.float64), height)
     reason = np.zeros(len(c), dtype=np.uint8)
     area = _polygon_area(footprint)
     reason[~(area > _MIN_FOOTPRINT_FT2) | ~np.isfinite(height)] = Invalid.DEGENERATE
@@ -117,7 +144,8 @@ def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray) -> S
     reason[~finite] = Invalid.NONFINITE
     bad = reason != 0
     footprint = np.where(bad[:, None, None], np.nan, footprint)
-    return StateBoxes(footprint=footprint, height=np.where(bad, np.nan, height), reason=reason)
+    return StateBoxes(footprint=footprint, height=np.where(bad, np.nan, height), reason=reason,
+                      height_from_class=from_class & ~bad)
 
 
 def state_to_roadway_boxes(boxes: StateBoxes, system: RoadwaySystem) -> RoadwayBoxSet:
@@ -131,12 +159,15 @@ def state_to_roadway_boxes(boxes: StateBoxes, system: RoadwaySystem) -> RoadwayB
     # Flip front and back where the corners' labelling disagrees with the side of the road.
     forward = (xf - xb) * direction >= 0
     x = np.where(forward, xb, xf)
-    length = np.abs(xf - xb)
+    arc = system.curve.arc_length_at(np.concatenate([xb, xf]))
+    length = np.abs(arc[n:] - arc[:n])
     _, _, normal = system.curve.frame(np.concatenate([xb, xf]))
     left_minus_right = np.concatenate([fp[:, 3] - fp[:, 2], fp[:, 1] - fp[:, 0]])
     sep = np.abs(np.einsum("ij,ij->i", left_minus_right, normal))
     width = 0.5 * (sep[:n] + sep[n:])
     reason = np.maximum(rp.reason[:n], rp.reason[n:])
+    reason = np.where((reason == 0) & system.curve.ill_conditioned_between(xb, xf),
+                      np.uint8(Invalid.ILL_CONDITIONED), reason)
     reason = np.where(boxes.reason != 0, boxes.reason, reason)
     degenerate = (reason == 0) & ~((length > 0) & (width > 0) & (boxes.height > 0))
     reason = np.where(degenerate, np.uint8(Invalid.DEGENERATE), reason).astype(np.uint8)
@@ -144,7 +175,8 @@ def state_to_roadway_boxes(boxes: StateBoxes, system: RoadwaySystem) -> RoadwayB
     x, y, length, width, height = (np.where(bad, np.nan, a) for a in
                                    (x, 0.5 * (yb + yf), length, width, boxes.height))
     return RoadwayBoxSet(x=x, y=y, length=length, width=width, height=height,
-                         direction=direction, reason=reason)
+                         direction=direction, reason=reason,
+                         height_from_class=boxes.height_from_class & ~bad)
 
 
 def roadway_to_state_corners(x: np.ndarray, y: np.ndarray, length: np.ndarray,
@@ -154,13 +186,16 @@ def roadway_to_state_corners(x: np.ndarray, y: np.ndarray, length: np.ndarray,
     x, y, length, width, height = (np.asarray(a, dtype=np.float64).reshape(-1)
                                    for a in (x, y, length, width, height))
     d = np.where(np.asarray(direction).reshape(-1) >= 0, 1.0, -1.0)
-    xf = x + d * length
+    curve = system.curve
+    xf = curve.param_at_arc(curve.arc_length_at(x) + d * length)
     y_left, y_right = y - d * width / 2, y + d * width / 2
     cx = np.stack([xf, xf, x, x], axis=1)              # fbr fbl bbr bbl
     cy = np.stack([y_right, y_left, y_right, y_left], axis=1)
     ground, reason = system.roadway_to_state(cx.ravel(), cy.ravel())
     ground = ground.reshape(-1, 4, 2)
     reason = reason.reshape(-1, 4).max(axis=1)
+    reason = np.where((reason == 0) & curve.ill_conditioned_between(x, xf),
+                      np.uint8(Invalid.ILL_CONDITIONED), reason)
     bottom = np.concatenate([ground, np.zeros((len(x), 4, 1))], axis=2)
     top = bottom.copy()
     top[..., 2] = height[:, None]

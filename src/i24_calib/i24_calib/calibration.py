@@ -12,12 +12,18 @@ The project's own format is a folder with two files, never pickle:
   "image_pts": [[x, y], ...] | null, "state_pts": [[x, y], ...] | null}}}`` (NaN as null)
 * ``roadway.npz``: ``points``, ``tangents`` (K, 2), ``ds``, ``u0`` of the median curve and,
   if present, ``gamma_x0``, ``gamma_step``, ``gamma_eb``, ``gamma_wb``.
+
+Camera-side names are parsed strictly: ``P<pole>C<camera>_EB`` or ``_WB`` (two digits each,
+upper case), anything else is an error naming the file.  Loading logs a warning listing the
+median's ill-conditioned x ranges (:mod:`i24_calib.conditioning`).
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import math
+import re
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -35,20 +41,35 @@ from i24_calib.curve import MedianCurve
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 from i24_calib.yellow import YellowLineOffsets
-from i24_msgs_py.classes import VehicleClass, class_from_name
+from i24_msgs_py.classes import MEAN_SIZE_FT, NUM_CLASSES, VehicleClass, class_from_name
 from i24_msgs_py.errors import I24Error
 
-__all__ = ["Calibration", "CameraSide", "load_class_sizes", "side_name"]
+__all__ = ["SIDE_NAME", "Calibration", "CameraSide", "load_class_sizes", "parse_side_name",
+           "side_name"]
 
 FORMAT = "i24-calibration"
 #: Boxes converted per block: small enough for the temporaries to stay in cache.
 _CHUNK = 8192
 _DIRECTIONS = {"EB": 1, "WB": -1}
+#: A camera-side name: camera id ``PxxCxx`` and direction ``EB`` / ``WB``, nothing else.
+SIDE_NAME = re.compile(r"^(P\d{2}C\d{2})_(EB|WB)$")
+_EXTENT_FIELDS = 4
+_LOG = logging.getLogger(__name__)
 
 
 def side_name(camera_id: str, direction: int) -> str:
     """``P01C01`` and +1 -> ``P01C01_EB``."""
     return f"{camera_id}_{'EB' if direction > 0 else 'WB'}"
+
+
+def parse_side_name(name: str, where: str) -> tuple[str, int]:
+    """``P01C01_EB`` -> (``P01C01``, +1); anything else (``P08C01_eb``, ``P08C01``) is an
+    :class:`I24Error` naming ``where`` (the file, line or option it came from)."""
+    match = SIDE_NAME.match(name) if isinstance(name, str) else None
+    if match is None:
+        raise I24Error(f"{where}: camera-side {name!r} is not of the form PxxCxx_EB or "
+                       "PxxCxx_WB")
+    return match.group(1), _DIRECTIONS[match.group(2)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,11 +155,29 @@ class Calibration:
     def camera_ids(self) -> list[str]:
         return sorted({s.camera_id for s in self.sides.values()})
 
+    def class_heights(self, classes: np.ndarray) -> np.ndarray:
+        """(N,) ft mean height of each box's class (the calibration's sizes, else the
+        embedded table); an unknown class id is an error naming it."""
+        cls = np.asarray(classes).reshape(-1)
+        table = np.array([self.class_sizes.get(VehicleClass(k), MEAN_SIZE_FT[VehicleClass(k)])[2]
+                          for k in range(NUM_CLASSES)])
+        bad = ~np.isin(cls, np.arange(NUM_CLASSES))
+        if bad.any():
+            raise I24Error(f"classes: unknown vehicle class id {cls[bad][0].item()!r} "
+                           f"(known: 0..{NUM_CLASSES - 1})")
+        return table[cls.astype(np.int64)]
+
     # -- conversions --------------------------------------------------------------------
-    def image_to_roadway(self, camera_id: str, direction: int,
-                         corners: np.ndarray) -> RoadwayBoxSet:
+    def image_to_roadway(self, camera_id: str, direction: int, corners: np.ndarray,
+                         classes: np.ndarray | None = None) -> RoadwayBoxSet:
         """Image boxes (N, 8, 2) px of one camera-side -> roadway boxes (NO_HOMOGRAPHY if the
-        side's homography is undefined)."""
+        side's homography is undefined).
+
+        Args:
+            classes: (N,) vehicle class ids; where given, a box whose fitted height is <= 0
+                takes its class height (counted in ``height_from_class``) instead of being
+                DEGENERATE.
+        """
         side = self.side(camera_id, direction)
         corners = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
         if not side.valid:
@@ -146,9 +185,15 @@ class Calibration:
             nan = np.full(n, np.nan)
             return RoadwayBoxSet(nan, nan, nan, nan, nan, np.full(n, direction, np.int8),
                                  np.full(n, Invalid.NO_HOMOGRAPHY, np.uint8))
-        parts = [state_to_roadway_boxes(image_to_state_boxes(chunk, side.h, side.p),
+        heights = None if classes is None else self.class_heights(classes)
+        if heights is not None and len(heights) != len(corners):
+            raise I24Error(f"classes: {len(heights)} class ids for {len(corners)} boxes")
+        blocks = max(1, -(-len(corners) // _CHUNK))
+        height_parts = [None] * blocks if heights is None else np.array_split(heights, blocks)
+        parts = [state_to_roadway_boxes(image_to_state_boxes(chunk, side.h, side.p, hc),
                                         self.roadway)
-                 for chunk in np.array_split(corners, max(1, -(-len(corners) // _CHUNK)))]
+                 for chunk, hc in zip(np.array_split(corners, blocks), height_parts,
+                                      strict=True)]
         return parts[0] if len(parts) == 1 else RoadwayBoxSet(
             *(np.concatenate([getattr(r, f.name) for r in parts]) for f in fields(RoadwayBoxSet)))
 
@@ -202,13 +247,10 @@ class Calibration:
         extents = _read_extents(path / "camera_extents.config")
         sides = {}
         for name, entry in corr.items():
-            camera_id, _, dname = name.rpartition("_")
-            if dname not in _DIRECTIONS:
-                raise I24Error(f"{path / 'correspondences.json'}: side {name!r} does not end "
-                               "in _EB or _WB")
+            camera_id, direction = parse_side_name(name, str(path / "correspondences.json"))
             try:
                 sides[name] = CameraSide(
-                    camera_id, _DIRECTIONS[dname], np.array(entry["H"], dtype=np.float64),
+                    camera_id, direction, np.array(entry["H"], dtype=np.float64),
                     np.array(entry["P"], dtype=np.float64), extents.get(name),
                     np.array(entry["corr_pts_px"], dtype=np.float64).reshape(-1, 2),
                     np.array(entry["space_pts_ft"], dtype=np.float64).reshape(-1, 2))
@@ -222,7 +264,7 @@ class Calibration:
         kp = Path(kalman_params) if kalman_params else (
             path.parent / "kalman_filter_params" / "kf_params_save4.json")
         sizes = load_class_sizes(kp) if kp.is_file() else {}
-        return cls(RoadwaySystem(curve, eb_side, yellow), sides, sizes)
+        return _reported(cls(RoadwaySystem(curve, eb_side, yellow), sides, sizes), path)
 
     def save(self, path: str | Path) -> None:
         """Write the project's own format (``calibration.json`` + ``roadway.npz``)."""
@@ -264,16 +306,16 @@ class Calibration:
                           if "gamma_eb" in z else None)
         except (OSError, KeyError, ValueError) as exc:
             raise I24Error(f"{path / 'roadway.npz'}: {exc}") from None
-        sides = {}
-        for name, s in doc["sides"].items():
-            extent = tuple(s["extent"]) if s.get("extent") else None
-            pts = [None if s.get(k) is None else np.array(s[k], dtype=np.float64).reshape(-1, 2)
-                   for k in ("image_pts", "state_pts")]
-            sides[name] = CameraSide(s["camera_id"], int(s["direction"]), _from_list(s["h"]),
-                                     _from_list(s["p"]), extent, *pts)  # type: ignore[arg-type]
-        sizes = {class_from_name(k): tuple(v) for k, v in doc.get("class_sizes", {}).items()}
-        return cls(RoadwaySystem(curve, int(doc["eb_side"]), yellow), sides,
-                   sizes, float(doc.get("image_scale", 1.0)))  # type: ignore[arg-type]
+        where = str(path / "calibration.json")
+        sides = {name: _own_side(name, s, where) for name, s in doc.get("sides", {}).items()}
+        try:
+            sizes = {class_from_name(k): tuple(v) for k, v in doc.get("class_sizes", {}).items()}
+            eb_side, scale = int(doc["eb_side"]), float(doc.get("image_scale", 1.0))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise I24Error(f"{where}: bad or missing class_sizes / eb_side / image_scale "
+                           f"({exc!r})") from None
+        system = RoadwaySystem(curve, eb_side, yellow)
+        return _reported(cls(system, sides, sizes, scale), path)  # type: ignore[arg-type]
 
 
 def _read_json(path: Path) -> Any:
@@ -285,18 +327,54 @@ def _read_json(path: Path) -> Any:
         raise I24Error(f"{path}: not valid JSON ({exc})") from None
 
 
+def _own_side(name: str, s: Any, where: str) -> CameraSide:
+    """One entry of ``calibration.json``'s ``sides``; its key must name its camera and
+    direction."""
+    camera_id, direction = parse_side_name(name, where)
+    try:
+        if s["camera_id"] != camera_id or int(s["direction"]) != direction:
+            raise I24Error(f"{where}: side {name}: camera_id {s['camera_id']!r} and direction "
+                           f"{s['direction']!r} do not match its name")
+        extent = tuple(s["extent"]) if s.get("extent") else None
+        pts = [None if s.get(k) is None else np.array(s[k], dtype=np.float64).reshape(-1, 2)
+               for k in ("image_pts", "state_pts")]
+        return CameraSide(camera_id, direction, _from_list(s["h"]), _from_list(s["p"]),
+                          extent, *pts)  # type: ignore[arg-type]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise I24Error(f"{where}: side {name}: bad or missing field ({exc!r})") from None
+
+
 def _read_extents(path: Path) -> dict[str, tuple[float, float, float, float]]:
-    """``NAME=xmin,xmax,ymin,ymax`` lines (missing file: no extents)."""
+    """``NAME=xmin,xmax,ymin,ymax`` lines, ``#`` comments and blank lines skipped (missing
+    file: no extents); any other line is an error naming the file and line."""
     if not path.is_file():
         return {}
     out = {}
-    for line in path.read_text().splitlines():
-        if "=" in line and not line.lstrip().startswith("#"):
-            name, values = line.split("=", 1)
-            nums = [float(v) for v in values.split(",")]
-            if len(nums) == 4:
-                out[name.strip()] = (nums[0], nums[1], nums[2], nums[3])
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        where = f"{path} line {number}"
+        name, eq, values = text.partition("=")
+        fields_ = values.split(",")
+        if not eq or len(fields_) != _EXTENT_FIELDS:
+            raise I24Error(f"{where}: expected NAME=xmin,xmax,ymin,ymax, got {text!r}")
+        parse_side_name(name.strip(), where)
+        try:
+            nums = [float(v) for v in fields_]
+        except ValueError:
+            raise I24Error(f"{where}: not a number in {values!r}") from None
+        out[name.strip()] = (nums[0], nums[1], nums[2], nums[3])
     return out
+
+
+def _reported(cal: Calibration, path: Path) -> Calibration:
+    """Log the median's ill-conditioned ranges (the load-time report); the calibration."""
+    lines = cal.roadway.curve.conditioning.report()
+    if lines:
+        _LOG.warning("%s: the median spline is ill-conditioned in %d x range(s):\n  %s", path,
+                     len(lines), "\n  ".join(lines))
+    return cal
 
 
 def _eb_side_from_points(curve: MedianCurve, sides: dict[str, CameraSide]) -> int:

@@ -1,10 +1,18 @@
 """The median curve F(u) of a roadway: a plane curve in state plane feet, parameterized by
 roadway x (ft), sampled every ``ds`` feet and interpolated by cubic Hermite segments.
 
-The closest point on F to a state plane point (seed, App. 1.1, eq. 8-9) starts from a
-lookup-grid guess G~ (the curve parameter of the nearest sample to the grid cell) and is
-refined by Newton's method on ``(F(u) - p) . F'(u) = 0`` to better than ``tol`` ft.
-Everything is vectorized over points.
+The closest point on F to a state plane point (seed, App. 1.3, eq. 7-8) is the *global*
+minimizer of |F(u) - p|, found in two stages, both vectorized over points:
+
+1. local: a lookup-grid guess G~ (the curve parameter of the nearest sample to the grid
+   cell) refined by Newton's method on ``(F(u) - p) . F'(u) = 0`` to better than ``tol``
+   ft; the answer is kept where the curve's conditioning certifies it global (the point is
+   closer than the certified radius of its foot's segment, :mod:`i24_calib.conditioning`);
+2. global: every other point goes through an exhaustive pruned search
+   (:mod:`i24_calib.closest_global`), which returns the global closest point or flags a tie.
+
+Roadway x is the curve parameter; where the parameter is not arc length (dS/du != 1),
+:meth:`MedianCurve.arc_length_at` gives the arc length S(u) that lengths are measured in.
 """
 
 from __future__ import annotations
@@ -17,11 +25,22 @@ import numpy as np
 from scipy import interpolate
 from scipy.spatial import cKDTree
 
+from i24_calib.closest_global import global_closest
+from i24_calib.conditioning import (
+    MIN_RADIUS_FT,
+    SPEED_TOLERANCE,
+    CurveConditioning,
+    analyse_curve,
+)
 from i24_calib.validity import Invalid
 
 __all__ = ["ClosestPoints", "MedianCurve"]
 
 _NEWTON_STEPS = 6
+#: Newton's foot is within ``tol`` of the critical point: keep this much inside the
+#: certified radius (ft).
+_CERT_MARGIN_FT = 0.01
+_ARC_NEWTON_STEPS = 4
 
 
 @dataclass(frozen=True)
@@ -33,12 +52,14 @@ class ClosestPoints:
         cross: (N,) cross(unit tangent, p - F(u)) in ft: the left-positive signed distance.
         radius: (N,) local radius of curvature at u, ft (inf on a straight).
         reason: (N,) uint8 :class:`~i24_calib.validity.Invalid` codes.
+        global_search: (N,) bool, points the local stage could not certify.
     """
 
     u: np.ndarray
     cross: np.ndarray
     radius: np.ndarray
     reason: np.ndarray
+    global_search: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +73,8 @@ class MedianCurve:
         u0: parameter of the first sample (ft).
         guess_cell: cell size (ft) of the initial-guess lookup grid.
         max_offset: farthest distance from the curve (ft) the guess grid covers.
+        min_radius_ft: a bend tighter than this makes its x range ill-conditioned.
+        speed_tolerance: |dS/du - 1| beyond this is reported (x is not arc length).
     """
 
     points: np.ndarray
@@ -60,6 +83,8 @@ class MedianCurve:
     u0: float = 0.0
     guess_cell: float = 20.0
     max_offset: float = 200.0
+    min_radius_ft: float = MIN_RADIUS_FT
+    speed_tolerance: float = SPEED_TOLERANCE
     _coef: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -104,12 +129,16 @@ class MedianCurve:
         return self.u0 + self.ds * (len(self.points) - 1)
 
     # -- evaluation ---------------------------------------------------------------------
-    def _eval_xy(self, u: np.ndarray, order: int) -> list[np.ndarray]:
-        """[x, y, x', y', x'', y''] (up to ``order``) at u (N,), as 1-D arrays."""
+    def _segment(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Segment index (clipped to the curve) and local t of u (N,)."""
         s = (u - self.u0) * (1.0 / self.ds)
         i = np.floor(np.where(np.isfinite(s), s, 0.0)).astype(np.int64)  # NaN u: NaN out
         np.minimum(np.maximum(i, 0, out=i), len(self.points) - 2, out=i)
-        t = s - i
+        return i, s - i
+
+    def _eval_xy(self, u: np.ndarray, order: int) -> list[np.ndarray]:
+        """[x, y, x', y', x'', y''] (up to ``order``) at u (N,), as 1-D arrays."""
+        i, t = self._segment(u)
         coef = self._coef[:, i]   # (8, N): one gather for every coefficient
         out = []
         for axis in (0, 1):
@@ -146,13 +175,45 @@ class MedianCurve:
         with np.errstate(divide="ignore"):
             return num / den
 
-    def arc_length(self, u_from: float, u_to: float, step: float = 0.1) -> float:
-        """Length of the curve between two parameters (ft), by dense polyline."""
-        n = max(2, int(abs(u_to - u_from) / step) + 1)
-        pts = self.position(np.linspace(u_from, u_to, n))
-        return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    # -- arc length ---------------------------------------------------------------------
+    @cached_property
+    def conditioning(self) -> CurveConditioning:
+        """Segment bounds, certified radii and ill-conditioned ranges (computed once)."""
+        return analyse_curve(self._coef, self.ds, self.u0, self.max_offset,
+                             self.min_radius_ft, self.speed_tolerance)
 
-    # -- closest point ------------------------------------------------------------------
+    def _partial_arc(self, i: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Arc length (ft) from the start of segment i to local t (N,), and dS/dt."""
+        a0, a1, a2, a3, a4 = self.conditioning.bounds.arc[:, i]
+        inner = a0 + t * (a1 + t * (a2 + t * (a3 + t * a4)))
+        return t * inner, a0 + t * (2 * a1 + t * (3 * a2 + t * (4 * a3 + t * 5 * a4)))
+
+    def arc_length_at(self, u: np.ndarray) -> np.ndarray:
+        """S(u): arc length (ft) from F(u0) to F(u), (N,) for u (N,) (NaN stays NaN)."""
+        u = np.asarray(u, dtype=np.float64).reshape(-1)
+        i, t = self._segment(u)
+        return self.conditioning.bounds.cum[i] + self._partial_arc(i, t)[0]
+
+    def param_at_arc(self, s: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`arc_length_at`: u (N,) with S(u) = s (N,) ft."""
+        s = np.asarray(s, dtype=np.float64).reshape(-1)
+        bounds = self.conditioning.bounds
+        finite = np.isfinite(s)
+        i = np.clip(np.searchsorted(bounds.cum, np.where(finite, s, 0.0), side="right") - 1,
+                    0, len(bounds.length) - 1)
+        t = (s - bounds.cum[i]) / np.maximum(bounds.length[i], 1e-300)
+        for _ in range(_ARC_NEWTON_STEPS):
+            arc, speed = self._partial_arc(i, t)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = t - (bounds.cum[i] + arc - s) / speed
+        return self.u0 + (i + t) * self.ds
+
+    def arc_length(self, u_from: float, u_to: float) -> float:
+        """Length of the curve between two parameters (ft; negative if u_to < u_from)."""
+        s = self.arc_length_at(np.array([u_from, u_to]))
+        return float(s[1] - s[0])
+
+    # -- closest point: local stage -----------------------------------------------------
     @cached_property
     def _grid(self) -> tuple[np.ndarray, np.ndarray, float]:
         """Guess grid: origin (2,), u of the nearest sample per cell (NaN = too far), cell."""
@@ -172,6 +233,10 @@ class MedianCurve:
         guess[ok] = u_samples[idx[ok]]
         return lo, guess.reshape(shape).astype(np.float64), cell
 
+    @cached_property
+    def _sample_tree(self) -> cKDTree:
+        return cKDTree(self.points)
+
     def initial_guess(self, points: np.ndarray) -> np.ndarray:
         """G~: the parameter of the nearest sample to each point's grid cell, NaN if too far."""
         lo, grid, cell = self._grid
@@ -180,21 +245,11 @@ class MedianCurve:
         ij = np.where(inside[:, None], ij, 0).astype(np.int64)
         return np.where(inside, grid[ij[:, 0], ij[:, 1]], np.nan)
 
-    def closest(self, points: np.ndarray, tol: float = 1e-3) -> ClosestPoints:
-        """Closest points on the curve to ``points`` (N, 2) state plane ft.
-
-        Newton steps stop once every |du| < ``tol`` ft (default 0.001 ft, so positions are
-        within the seed's 0.01 ft).  Points with no guess (too far), at the curve's ends, or
-        farther than the local radius of curvature are flagged in ``reason``.
-        """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        finite = np.isfinite(p).all(axis=1)
-        p = np.where(finite[:, None], p, self.points[0])  # NaN rows: harmless stand-in
-        u = self.initial_guess(p)
-        far = finite & np.isnan(u)
-        u = np.where(np.isnan(u), self.u0, u)
+    def _newton(self, p: np.ndarray, active: np.ndarray, u: np.ndarray,
+                tol: float) -> np.ndarray:
+        """Newton steps on ``(F(u) - p) . F'(u) = 0`` for the ``active`` rows (u updated in
+        place); returns the last step |du| per row (0 for inactive rows)."""
         px, py = p[:, 0], p[:, 1]
-        active = np.flatnonzero(finite & ~far)
         du = np.zeros(len(p))
         for _ in range(_NEWTON_STEPS):
             ua = u[active]
@@ -209,22 +264,82 @@ class MedianCurve:
             active = active[np.abs(du[active]) >= tol]
             if active.size == 0:
                 break
+        return du
+
+    def _foot(self, p: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """At u (N,): cross(unit tangent, p - F(u)) (ft), radius of curvature (ft) and
+        |p - F(u)| (ft)."""
         x, y, dx, dy, ddx, ddy = self._eval_xy(u, 2)
+        rx, ry = p[:, 0] - x, p[:, 1] - y
         speed = np.hypot(dx, dy)
-        cross = (dx * (py - y) - dy * (px - x)) / speed
-        kappa = np.abs(dx * ddy - dy * ddx) / speed**3
-        with np.errstate(divide="ignore"):
-            radius = 1.0 / kappa
-        reason = np.zeros(len(p), dtype=np.uint8)
-        at_end = (u <= self.u_min) | (u >= self.u_max)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            radius = speed**3 / np.abs(dx * ddy - dy * ddx)
+        return (dx * ry - dy * rx) / speed, radius, np.hypot(rx, ry)
+
+    # -- closest point: both stages -----------------------------------------------------
+    def closest(self, points: np.ndarray, tol: float = 1e-3) -> ClosestPoints:
+        """Global closest points on the curve to ``points`` (N, 2) state plane ft.
+
+        Newton steps stop once every |du| < ``tol`` ft (default 0.001 ft, so positions are
+        within the seed's 0.01 ft); an answer closer to its point than the certified radius
+        of its segment is global, any other goes through the global search.  Points with no
+        guess (too far), at the curve's ends, farther than the local radius of curvature,
+        tied between distinct parts of the curve, or with their foot in an ill-conditioned
+        range are flagged in ``reason``.
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        finite = np.isfinite(p).all(axis=1)
+        p = np.where(finite[:, None], p, self.points[0])  # NaN rows: harmless stand-in
+        u = self.initial_guess(p)
+        far = finite & np.isnan(u)
+        u = np.where(np.isnan(u), self.u0, u)
+        du = self._newton(p, np.flatnonzero(finite & ~far), u, tol)
+        cross, radius, dist = self._foot(p, u)
+        seg, _ = self._segment(u)
+        certified = ((np.abs(du) < tol) & (u > self.u_min) & (u < self.u_max)
+                     & (dist + _CERT_MARGIN_FT < self.conditioning.certified[seg]))
+        redo = np.flatnonzero(finite & ~far & ~certified)
+        flags = np.zeros((3, len(p)), dtype=bool)   # ambiguous, unresolved, searched
+        if redo.size:
+            upper = np.fmin(dist[redo], self._sample_tree.query(p[redo])[0])
+            found = global_closest(self._coef, self.conditioning, self.u0, self.ds, p[redo],
+                                   upper)
+            u[redo] = np.where(found.resolved, found.u, u[redo])
+            cross[redo], radius[redo], _ = self._foot(p[redo], u[redo])
+            flags[:, redo] = [found.ambiguous, ~found.resolved, np.ones(redo.size, bool)]
+        return self._result(u, cross, radius, finite, far, flags)
+
+    def ill_conditioned_at(self, u: np.ndarray) -> np.ndarray:
+        """(N,) bool: u lies in an ill-conditioned (``"radius"``) range of the curve."""
+        u = np.asarray(u, dtype=np.float64).reshape(-1)
+        if not self.conditioning.has_flags:
+            return np.zeros(len(u), dtype=bool)
+        seg, _ = self._segment(u)
+        return self.conditioning.flagged[seg] & np.isfinite(u)
+
+    def ill_conditioned_between(self, u_from: np.ndarray, u_to: np.ndarray) -> np.ndarray:
+        """(N,) bool: the stretch between u_from and u_to (N,) meets an ill-conditioned range
+        (a box spanning it has no trustworthy length)."""
+        if not self.conditioning.has_flags:
+            return np.zeros(np.size(u_from), dtype=bool)
+        a, _ = self._segment(np.asarray(u_from, dtype=np.float64).reshape(-1))
+        b, _ = self._segment(np.asarray(u_to, dtype=np.float64).reshape(-1))
+        return self.conditioning.any_flagged(a, b)
+
+    def _result(self, u: np.ndarray, cross: np.ndarray, radius: np.ndarray,
+                finite: np.ndarray, far: np.ndarray, flags: np.ndarray) -> ClosestPoints:
+        ambiguous, unresolved, searched = flags
+        reason = np.zeros(len(u), dtype=np.uint8)
         conditions = [
             (~finite, Invalid.NONFINITE),
             (far | (np.abs(cross) > self.max_offset), Invalid.TOO_FAR),
-            (at_end, Invalid.BEYOND_END),
-            (np.abs(du) >= tol, Invalid.NO_CONVERGENCE),
+            ((u <= self.u_min) | (u >= self.u_max), Invalid.BEYOND_END),
+            (unresolved, Invalid.NO_CONVERGENCE),
+            (ambiguous, Invalid.AMBIGUOUS),
+            (self.ill_conditioned_at(u), Invalid.ILL_CONDITIONED),
             (np.abs(cross) >= radius, Invalid.BEYOND_CURVATURE),
         ]
         for cond, code in reversed(conditions):
             reason[cond] = code
         return ClosestPoints(u=np.where(finite, u, np.nan), cross=np.where(finite, cross, np.nan),
-                             radius=radius, reason=reason)
+                             radius=radius, reason=reason, global_search=searched)

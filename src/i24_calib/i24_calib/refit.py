@@ -5,11 +5,15 @@ inv(H); its column 2 is the z vanishing point, found from world-vertical image l
 the scale fitted to points of known height (eq. 4-6).  Where a calibration has no vertical
 lines or heights of its own, both are generated from its stored P (the direction of up in
 the image does not change when H is re-fitted).
+
+A side whose fit error is gross (mean state plane error > ``GROSS_FIT_ERROR_FT``: wrong
+correspondences, not a camera model's residual) is not a valid homography: the re-fitted
+calibration holds it undefined (NaN, so conversions answer NO_HOMOGRAPHY) and reports it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -22,9 +26,18 @@ from i24_calib.homography import (
     vanishing_point,
 )
 
-__all__ = ["SideFit", "rebuild_p", "refit_calibration", "refit_side", "vertical_lines_from_p"]
+__all__ = ["GROSS_FIT_ERROR_FT", "SideFit", "gross_fit", "rebuild_p", "refit_calibration",
+           "refit_side", "vertical_lines_from_p"]
 
 _LINE_HEIGHT_FT = 10.0
+#: A mean state plane reprojection error above this (ft) is a gross fit: the side is invalid
+#: (the real I-24 sides fit to 0.46 ft on average, the worst to a few ft).
+GROSS_FIT_ERROR_FT = 5.0
+
+
+def gross_fit(mean_ft: float, limit_ft: float = GROSS_FIT_ERROR_FT) -> bool:
+    """True where a side's mean fit error (ft) is gross (NaN: no error known, not gross)."""
+    return bool(mean_ft > limit_ft)
 
 
 @dataclass(frozen=True)
@@ -36,6 +49,7 @@ class SideFit:
         mean_ft, max_ft: state plane reprojection error of the new H (ft).
         stored_mean_ft: the same for the stored H.
         mean_px: image reprojection error of the new inv(H) = P[:, [0, 1, 3]] (px).
+        gross: mean_ft > GROSS_FIT_ERROR_FT: ``side`` is then undefined (NaN matrices).
     """
 
     side: CameraSide
@@ -44,6 +58,7 @@ class SideFit:
     max_ft: float
     stored_mean_ft: float
     mean_px: float
+    gross: bool = False
 
 
 def vertical_lines_from_p(p: np.ndarray, ground: np.ndarray,
@@ -86,16 +101,25 @@ def _apply(h: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return apply_homography(h, pts)[0]
 
 
-def refit_calibration(cal: Calibration, ransac_ft: float = 0.0,
-                      progress: bool = False) -> tuple[Calibration, list[SideFit]]:
-    """Re-fit every side that has correspondences; others are kept as they are."""
+def _invalidate_gross(fit: SideFit, limit_ft: float) -> SideFit:
+    """The fit with its side undefined (NaN H and P) if its error is gross."""
+    if not gross_fit(fit.mean_ft, limit_ft):
+        return fit
+    side = replace(fit.side, h=np.full((3, 3), np.nan), p=np.full((3, 4), np.nan))
+    return replace(fit, side=side, gross=True)
+
+
+def refit_calibration(cal: Calibration, ransac_ft: float = 0.0, progress: bool = False,
+                      gross_ft: float = GROSS_FIT_ERROR_FT) -> tuple[Calibration, list[SideFit]]:
+    """Re-fit every side that has correspondences; others are kept as they are.  A side
+    whose fit is gross (mean error > ``gross_ft``) is kept undefined and marked ``gross``."""
     from tqdm import tqdm
 
     fits, sides = [], dict(cal.sides)
     for name in tqdm(sorted(cal.sides), desc="fitting", disable=not progress, unit="side"):
         side = cal.sides[name]
         if side.image_pts is not None and len(side.image_pts) >= 4:
-            fit = refit_side(side, ransac_ft)
+            fit = _invalidate_gross(refit_side(side, ransac_ft), gross_ft)
             fits.append(fit)
             sides[name] = fit.side
     return Calibration(cal.roadway, sides, cal.class_sizes, cal.image_scale), fits

@@ -65,7 +65,8 @@ class RoadwaySystem:
     def roadway_to_state(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Roadway (x, y) ft of shape (N,) -> state plane (N, 2) ft and reasons (N,).
 
-        ``F(x) + eb_side * y_raw * n(x)``, n the unit left normal.
+        ``F(x) + eb_side * y_raw * n(x)``, n the unit left normal (eq. 10-12); x in an
+        ill-conditioned range of the median is flagged ILL_CONDITIONED.
         """
         x = np.asarray(x, dtype=np.float64).reshape(-1)
         y = np.asarray(y, dtype=np.float64).reshape(-1)
@@ -74,6 +75,7 @@ class RoadwaySystem:
         out = pos + (self.eb_side * y_raw)[:, None] * normal
         finite = np.isfinite(x) & np.isfinite(y)
         reason = np.zeros(x.shape, dtype=np.uint8)
+        reason[self.curve.ill_conditioned_at(x)] = Invalid.ILL_CONDITIONED
         reason[(x < self.curve.u_min) | (x > self.curve.u_max)] = Invalid.BEYOND_END
         reason[np.abs(y_raw) > self.curve.max_offset] = Invalid.TOO_FAR
         reason[~finite] = Invalid.NONFINITE

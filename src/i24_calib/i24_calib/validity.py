@@ -21,6 +21,8 @@ class Invalid(IntEnum):
     NO_CONVERGENCE = 6     # the closest-point refinement did not reach the tolerance
     NO_HOMOGRAPHY = 7      # the camera-side has no valid homography
     ABOVE_HORIZON = 8      # an image point whose ray does not meet the road plane
+    AMBIGUOUS = 9          # distinct parts of the median are (within 0.01 ft) equally close
+    ILL_CONDITIONED = 10   # the foot lies where the median bends too tightly (load report)
 
 
 def first_reason(*reasons: np.ndarray) -> np.ndarray:

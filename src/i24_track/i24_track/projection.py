@@ -17,6 +17,7 @@ from i24_calib.calibration import Calibration, CameraSide
 from i24_calib.homography_store import HomographyStore
 from i24_calib.validity import Invalid
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
+from i24_msgs_py.classes import NUM_CLASSES
 from i24_msgs_py.errors import I24Error
 
 __all__ = ["ProjectionStats", "TimedCalibration", "project_image_boxes", "project_image_frames"]
@@ -33,6 +34,7 @@ class ProjectionStats:
     boxes_out: int = 0
     dropped: dict[str, int] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
+    height_from_class: int = 0   # kept boxes whose fitted height was <= 0
 
     def drop(self, reason: str, n: int) -> None:
         if n:
@@ -59,7 +61,7 @@ def project_image_frames(frames: Sequence[ImageBoxesArray], calibration: Calibra
     corners = np.concatenate([f.corners for f in frames])
     classes = np.concatenate([f.classes for f in frames])
     confidences = np.concatenate([f.confidences for f in frames])
-    cols, direction, keep = _project(camera_id, corners, calibration, stats)
+    cols, direction, keep = _project(camera_id, corners, classes, calibration, stats)
     frame_of = np.repeat(np.arange(len(frames)), counts)[keep]
     bounds = np.searchsorted(frame_of, np.arange(1, len(frames)))
     out_cols = {name: np.split(v[keep], bounds) for name, v in cols.items()}
@@ -71,20 +73,23 @@ def project_image_frames(frames: Sequence[ImageBoxesArray], calibration: Calibra
         **{name: v[k] for name, v in out_cols.items()}) for k, f in enumerate(frames)]
 
 
-def _project(camera_id: str, corners: np.ndarray, calibration: Calibration,
-             stats: ProjectionStats | None
+def _project(camera_id: str, corners: np.ndarray, classes: np.ndarray,
+             calibration: Calibration, stats: ProjectionStats | None
              ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
-    """Roadway columns (N,) of boxes (N, 8, 2) px, their direction, and which are kept."""
+    """Roadway columns (N,) of boxes (N, 8, 2) px, their direction, and which are kept (a box
+    whose fitted height is <= 0 takes its class's height, counted)."""
     n = len(corners)
     best = np.full(n, -1)
     results = {}
+    # the class-height fallback needs known class ids (a malformed message keeps the old rule)
+    fallback = classes if np.isin(classes, np.arange(NUM_CLASSES)).all() else None
     reasons = np.full(n, int(Invalid.NO_HOMOGRAPHY))
     for k, d in enumerate((1, -1)):
         name = f"{camera_id}_{'EB' if d > 0 else 'WB'}"
         side = calibration.sides.get(name)
         if side is None:
             continue
-        rb = calibration.image_to_roadway(camera_id, d, corners)
+        rb = calibration.image_to_roadway(camera_id, d, corners, fallback)
         ok = (rb.reason == 0) & (np.sign(rb.y) == d)
         if side.extent is not None:
             x0, x1 = side.extent[0] - _EXTENT_MARGIN_FT, side.extent[1] + _EXTENT_MARGIN_FT
@@ -96,6 +101,8 @@ def _project(camera_id: str, corners: np.ndarray, calibration: Calibration,
     if stats is not None:
         stats.boxes_in += n
         stats.boxes_out += int(keep.sum())
+        stats.height_from_class += int(sum(
+            (rb.height_from_class & (best == k)).sum() for k, rb in results.items()))
         for code in np.unique(reasons[~keep]):
             label = "outside_view" if code == 255 else Invalid(int(code)).name.lower()
             stats.drop(label, int((reasons[~keep] == code).sum()))
