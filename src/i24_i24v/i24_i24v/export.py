@@ -19,7 +19,6 @@
 from __future__ import annotations
 
 import json
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +26,7 @@ import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.errors import I24Error
+from i24_track.state_table import states_by_track
 
 __all__ = ["ARRAY_COLUMNS", "MM_OFFSET_FT", "export_tracks", "track_documents", "tracks_array"]
 
@@ -36,32 +36,23 @@ MM_OFFSET_FT = 309_816.5
 _NS = 1_000_000_000
 
 
-def _columns(frames: list[TracksArray]) -> dict[str, np.ndarray]:
-    cols = {f.name: np.concatenate([getattr(t, f.name) for t in frames] or [np.zeros(0)])
-            for f in fields(TracksArray) if f.name != "stamp_ns"}
-    cols["t"] = np.concatenate([np.full(len(t), t.stamp_ns, np.int64) for t in frames]
-                               or [np.zeros(0, np.int64)])
-    order = np.lexsort((cols["t"], cols["ids"]))
-    return {k: v[order] for k, v in cols.items()}
-
-
 def tracks_array(frames: list[TracksArray], origin_ns: int = 0) -> np.ndarray:
     """(n, 8) float64 rows ``ARRAY_COLUMNS``, times in s from ``origin_ns``."""
-    c = _columns(frames)
-    return np.column_stack([(c["t"] - origin_ns) / _NS, c["x"], c["y"], c["length"],
+    c = states_by_track(frames)
+    return np.column_stack([(c["stamp_ns"] - origin_ns) / _NS, c["x"], c["y"], c["length"],
                             c["width"], c["height"], c["classes"],
                             c["ids"]]).astype(np.float64)
 
 
 def track_documents(frames: list[TracksArray], origin_ns: int = 0) -> list[dict[str, Any]]:
     """One I-24 MOTION trajectory document per track id (see the module docstring)."""
-    c = _columns(frames)
+    c = states_by_track(frames)
     ids = c["ids"]
     starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]]) if len(ids) else np.zeros(0, int)
     ends = np.r_[starts[1:], len(ids)].astype(int)
     docs = []
     for a, b in zip(starts.tolist(), ends.tolist(), strict=True):   # per track
-        t = (c["t"][a:b] - origin_ns) / _NS
+        t = (c["stamp_ns"][a:b] - origin_ns) / _NS
         x = c["x"][a:b] + MM_OFFSET_FT
         cls = np.bincount(c["classes"][a:b].astype(np.int64)).argmax()
         docs.append({

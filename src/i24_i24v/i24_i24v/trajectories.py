@@ -20,6 +20,7 @@ from i24_i24v.unpickle import load_pickle
 from i24_msgs_py.arrays import TracksArray, TrackStatus
 from i24_msgs_py.bag import BagWriter
 from i24_msgs_py.errors import I24Error
+from i24_track.state_table import frames_from_table
 
 __all__ = ["GPS_COLUMNS", "MANUAL_COLUMNS", "Rows", "frames_from_rows", "read_gps_csv",
            "read_gps_pickle", "read_results_pickle", "write_frames"]
@@ -157,22 +158,13 @@ def frames_from_rows(rows: Rows, origin_ns: int = 0, what: str = "trajectories"
                        f"{int(rows['id'][k])} at t = {rows['t'][k]})")
     order = np.lexsort((rows["t"], rows["id"]))
     r = {k: v[order] for k, v in rows.items()}
-    speed = _speeds(r["id"], r["t"], r["x"])
-    stamps = origin_ns + np.round(r["t"] * _NS).astype(np.int64)
-    by_time = np.argsort(stamps, kind="stable")
-    stamps = stamps[by_time]
-    bounds = np.flatnonzero(np.diff(stamps)) + 1
-    out = []
-    for a, b in zip(np.r_[0, bounds], np.r_[bounds, len(stamps)], strict=True):
-        sel = by_time[a:b]
-        n = len(sel)
-        out.append(TracksArray(
-            stamp_ns=int(stamps[a]), ids=r["id"][sel], x=r["x"][sel], y=r["y"][sel],
-            length=r["length"][sel], width=r["width"][sel], height=r["height"][sel],
-            speed=speed[sel], direction=np.where(r["y"][sel] >= 0, 1, -1),
-            classes=r["cls"][sel], confidences=r["conf"][sel],
-            status=np.full(n, TrackStatus.CONFIRMED)))
-    return out
+    n = len(r["id"])
+    table = {"ids": r["id"], "x": r["x"], "y": r["y"], "length": r["length"],
+             "width": r["width"], "height": r["height"],
+             "speed": _speeds(r["id"], r["t"], r["x"]),
+             "direction": np.where(r["y"] >= 0, 1, -1), "classes": r["cls"],
+             "confidences": r["conf"], "status": np.full(n, TrackStatus.CONFIRMED)}
+    return frames_from_table(origin_ns + np.round(r["t"] * _NS).astype(np.int64), table)
 
 
 def write_frames(path: Path, topic: str, frames: list[TracksArray]) -> int:

@@ -17,7 +17,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from i24_msgs_py.errors import I24Error
 from i24_track.detection_eval import LAX_IOU
 from i24_track.evaluate import TrackScores, evaluate_tracks, median_sizes, roadway_sequence
 from i24_track.iou import intervals, pairwise_iou_sparse
+from i24_track.state_table import frames_from_table, states_by_track
 
 __all__ = [
     "SEED_X_RANGE_FT",
@@ -97,15 +98,6 @@ def eval_grid(lo_ns: int, hi_ns: int, step_s: float = 0.1) -> np.ndarray:
     return np.arange(first, hi_ns + 1, step, dtype=np.int64)
 
 
-def _rows(frames: Sequence[TracksArray]) -> dict[str, np.ndarray]:
-    """All states as columns, plus ``stamp_ns``, sorted by (id, stamp)."""
-    cols = {f.name: np.concatenate([getattr(t, f.name) for t in frames])
-            for f in fields(TracksArray) if f.name != "stamp_ns"}
-    cols["stamp_ns"] = np.concatenate([np.full(len(t), t.stamp_ns, np.int64) for t in frames])
-    order = np.lexsort((cols["stamp_ns"], cols["ids"]))
-    return {k: v[order] for k, v in cols.items()}
-
-
 def interpolate_frames(frames: Sequence[TracksArray], grid_ns: np.ndarray
                        ) -> list[TracksArray]:
     """Rule 3: every id's x, y and speed interpolated linearly at the grid instants within its
@@ -114,11 +106,11 @@ def interpolate_frames(frames: Sequence[TracksArray], grid_ns: np.ndarray
     grid = np.asarray(grid_ns, np.int64)
     if not frames or not len(grid):
         return [TracksArray(stamp_ns=int(t)) for t in grid]
-    rows = _rows(frames)
+    rows = states_by_track(frames)
     ids, stamps = rows["ids"], rows["stamp_ns"]
     starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
     ends = np.r_[starts[1:], len(ids)]
-    parts: list[tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]] = []
+    parts: list[dict[str, np.ndarray]] = []
     for s, e in zip(starts.tolist(), ends.tolist(), strict=True):   # per track, not per box
         t = stamps[s:e]
         g0 = int(np.searchsorted(grid, t[0], side="left"))
@@ -128,26 +120,16 @@ def interpolate_frames(frames: Sequence[TracksArray], grid_ns: np.ndarray
         at = grid[g0:g1]
         held = s + np.clip(np.searchsorted(t, at, side="right") - 1, 0, e - s - 1)
         values = {k: v[held] for k, v in rows.items() if k not in _INTERPOLATED}
+        values["stamp_ns"] = at
         tf = (t - t[0]).astype(np.float64)
         af = (at - t[0]).astype(np.float64)
         for k in _INTERPOLATED:
             values[k] = np.interp(af, tf, rows[k][s:e].astype(np.float64))
-        parts.append((np.arange(g0, g1), at, values))
-    return _regroup(parts, grid)
-
-
-def _regroup(parts: list[tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]],
-             grid: np.ndarray) -> list[TracksArray]:
+        parts.append(values)
     if not parts:
         return [TracksArray(stamp_ns=int(t)) for t in grid]
-    index = np.concatenate([p[0] for p in parts])
-    order = np.argsort(index, kind="stable")
-    cols = {k: np.concatenate([p[2][k] for p in parts])[order] for k in parts[0][2]}
-    bounds = np.searchsorted(index[order], np.arange(len(grid) + 1))
-    names = [f.name for f in fields(TracksArray) if f.name != "stamp_ns"]
-    return [TracksArray(stamp_ns=int(t), **{k: cols[k][a:b] for k in names})
-            for t, a, b in zip(grid.tolist(), bounds[:-1].tolist(), bounds[1:].tolist(),
-                               strict=True)]
+    table = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return frames_from_table(table["stamp_ns"], table, at=grid)
 
 
 def clip_x(frames: Sequence[TracksArray], x_range: tuple[float, float]) -> list[TracksArray]:
