@@ -20,7 +20,8 @@ import numpy as np
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
 from i24_msgs_py.errors import FieldError
 
-__all__ = ["decode_image_boxes", "encode_roadway_boxes", "encode_roadway_columns"]
+__all__ = ["decode_image_boxes", "encode_image_boxes_columns", "encode_roadway_boxes",
+           "encode_roadway_columns", "image_boxes_columns"]
 
 _NS = 1_000_000_000
 _PAD = tuple(b"\x00" * k for k in range(8))
@@ -76,6 +77,65 @@ def encode_roadway_columns(stamp_ns: int, columns: Mapping[str, np.ndarray],
         parts.append(values.tobytes())
         size += n * item
     return b"".join(parts)
+
+
+def encode_image_boxes_columns(stamp_ns: int, camera_id: str, corners: np.ndarray,
+                               classes: np.ndarray, confidences: np.ndarray) -> bytes:
+    """``i24_msgs/msg/ImageBoxes`` as little-endian CDR bytes from bare arrays (``corners``
+    (N, 8, 2) px, ``classes`` (N,), ``confidences`` (N,); cast to float32 / uint8), the
+    header's frame id the camera id (as :func:`~i24_msgs_py.convert.to_msg` writes it): for
+    writers that make millions of messages (the corridor-scale simulator)."""
+    n = len(classes)
+    corners = np.ascontiguousarray(corners, "<f4")
+    if corners.shape != (n, 8, 2) or len(confidences) != n:
+        raise FieldError("ImageBoxes", f"corners {corners.shape}, classes ({n},) and "
+                         f"confidences ({len(confidences)},) disagree")
+    sec, nanosec = divmod(int(stamp_ns), _NS)
+    name = _cdr_string(camera_id)
+    head = b"\x00\x01\x00\x00" + struct.pack("<iI", sec, nanosec) + name + name
+    # every part so far is a multiple of 4 long: the counts need no padding before them
+    cls = np.ascontiguousarray(classes, "u1").tobytes()
+    return b"".join((head, struct.pack("<I", 16 * n), corners.tobytes(), struct.pack("<I", n),
+                     cls, _PAD[-n % 4], struct.pack("<I", n),
+                     np.ascontiguousarray(confidences, "<f4").tobytes()))
+
+
+def image_boxes_columns(data: bytes | memoryview
+                        ) -> tuple[int, str, np.ndarray, np.ndarray, np.ndarray]:
+    """``ImageBoxes`` CDR bytes as bare arrays, for readers of millions of messages (no
+    container, no per-field closures): ``(stamp_ns, camera_id, corners (N, 8, 2) float32,
+    classes (N,) uint8, confidences (N,) float32)``, read-only views of ``data``.
+
+    Raises:
+        FieldError: not a well-formed ImageBoxes (names the field).
+    """
+    buf = memoryview(data)
+    if len(buf) < 16 or bytes(buf[:2]) != b"\x00\x01":
+        box = decode_image_boxes(buf)   # big-endian or malformed: the careful decoder
+        return box.stamp_ns, box.camera_id, box.corners, box.classes, box.confidences
+    try:
+        sec, nanosec, n_frame = struct.unpack_from("<iII", buf, 4)
+        pos = 16 + n_frame + (-n_frame % 4)
+        (n_cam,) = struct.unpack_from("<I", buf, pos)
+        camera_id = bytes(buf[pos + 4:pos + 3 + n_cam]).decode() if n_cam else ""
+        if not camera_id:
+            camera_id = bytes(buf[16:15 + n_frame]).decode() if n_frame else ""
+        pos += 4 + n_cam + (-n_cam % 4)
+        (n_corner,) = struct.unpack_from("<I", buf, pos)
+        corners = np.frombuffer(buf, "<f4", n_corner, pos + 4)
+        pos += 4 + 4 * n_corner
+        (n,) = struct.unpack_from("<I", buf, pos)
+        classes = np.frombuffer(buf, "u1", n, pos + 4)
+        pos += 4 + n + (-n % 4)
+        (n_conf,) = struct.unpack_from("<I", buf, pos)
+        confidences = np.frombuffer(buf, "<f4", n_conf, pos + 4)
+    except (struct.error, ValueError, UnicodeDecodeError):
+        decode_image_boxes(buf)   # raises the FieldError that names the field
+        raise
+    if n_corner != 16 * n or n_conf != n:
+        raise FieldError("ImageBoxes", f"{n_corner} corner values, {n} classes and {n_conf} "
+                         "confidences disagree")
+    return sec * _NS + nanosec, camera_id, corners.reshape(n, 8, 2), classes, confidences
 
 
 def decode_image_boxes(data: bytes | memoryview) -> ImageBoxesArray:

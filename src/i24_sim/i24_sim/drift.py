@@ -24,7 +24,8 @@ from i24_calib.refit import rebuild_p
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.scenario import DriftConfig
 
-__all__ = ["DriftModel", "PoleSway", "ReferenceSide", "reference_calibration"]
+__all__ = ["DriftModel", "PoleSway", "ReferenceSide", "reference_calibration",
+           "rotation_matrices"]
 
 _N_HARMONICS = 3
 
@@ -46,6 +47,12 @@ class PoleSway:
         """(3,) rotation vector (rad) at ``t`` s after the start."""
         wave = np.sin(self.omegas * t + self.phases) - np.sin(self.phases)  # 0 at t = 0
         return self.rate * t + (self.amps * wave[:, None]).sum(axis=0)
+
+    def rotvecs(self, times: np.ndarray) -> np.ndarray:
+        """(F, 3) rotation vectors (rad) at the (F,) ``times`` s (:meth:`rotvec` at each)."""
+        t = np.asarray(times, np.float64)[:, None]
+        wave = np.sin(self.omegas * t + self.phases) - np.sin(self.phases)       # (F, K)
+        return self.rate * t + wave @ self.amps
 
 
 @dataclass(frozen=True)
@@ -99,6 +106,32 @@ class DriftModel:
 
     def p(self, camera_id: str, t: float) -> np.ndarray:
         return self.camera(camera_id, t).p
+
+    def poses(self, camera_id: str, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``camera_id``'s extrinsics at the (F,) ``times`` s: rotations (F, 3, 3) and
+        translations (F, 3) (camera = R @ world + t), as :meth:`camera` at each time."""
+        sim: SimCamera = self.cameras[camera_id]
+        rest = sim.camera
+        rot = rotation_matrices(self.sway[sim.pole].rotvecs(times))         # (F, 3, 3)
+        r = np.einsum("ij,fkj->fik", rest.r, rot)                            # rest.r @ rot.T
+        centre = np.broadcast_to(rest.centre, (len(rot), 3))
+        if self.pivot == "base":
+            foot = np.array([rest.centre[0], rest.centre[1], 0.0])
+            centre = foot + np.einsum("fij,j->fi", rot, rest.centre - foot)
+        return r, -np.einsum("fij,fj->fi", r, centre)
+
+
+def rotation_matrices(rotvecs: np.ndarray) -> np.ndarray:
+    """Rodrigues' formula vectorized: (F, 3) rotation vectors (rad) -> (F, 3, 3)."""
+    v = np.asarray(rotvecs, np.float64)
+    theta = np.linalg.norm(v, axis=1)
+    small = theta < 1e-12
+    axis = v / np.where(small, 1.0, theta)[:, None]
+    kx = np.zeros((len(v), 3, 3))
+    kx[:, 0, 1], kx[:, 0, 2], kx[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    kx -= kx.transpose(0, 2, 1)
+    s, c = np.sin(theta)[:, None, None], np.cos(theta)[:, None, None]
+    return np.eye(3) + s * kx + (1 - c) * kx @ kx
 
 
 def _marking_points(site: Site, cam: SimCamera, direction: int) -> np.ndarray:

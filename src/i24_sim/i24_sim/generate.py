@@ -17,11 +17,7 @@ Same scenario and seed give identical detections and truth.
 from __future__ import annotations
 
 import dataclasses
-import json
-import platform
 import time
-from dataclasses import dataclass
-from importlib.metadata import version
 from pathlib import Path
 
 import cv2
@@ -30,17 +26,8 @@ from matplotlib.path import Path as MplPath
 from tqdm import tqdm
 
 from i24_calib.boxes import roadway_to_state_corners
-from i24_calib.calibration import Calibration, CameraSide
-from i24_msgs_py.arrays import (
-    Direction,
-    HomographyRecord,
-    HomographySource,
-    ImageBoxesArray,
-    TracksArray,
-    TrackStatus,
-)
+from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource, ImageBoxesArray
 from i24_msgs_py.bag import BagWriter
-from i24_msgs_py.classes import MEAN_SIZE_FT
 from i24_msgs_py.errors import BagError
 from i24_msgs_py.topics import (
     GPS_TOPIC,
@@ -50,14 +37,21 @@ from i24_msgs_py.topics import (
     image_topic,
     truth_boxes_topic,
 )
+from i24_sim.corridor import generate_corridor
 from i24_sim.detector_model import simulate_detections
-from i24_sim.drift import DriftModel, reference_calibration
-from i24_sim.geometry import Site, builtin_site, calibration_site
+from i24_sim.drift import DriftModel
 from i24_sim.gps import gps_positions, instrumented_vehicles
 from i24_sim.render import make_texture, render_frame
 from i24_sim.roadside import make_roadside
-from i24_sim.scenario import Scenario, ScenarioError
-from i24_sim.traffic import TrafficStats, Trajectories, simulate_traffic
+from i24_sim.scenario import Scenario
+from i24_sim.site_setup import (
+    GenerationResult,
+    reference_for,
+    site_for,
+    truth_tracks,
+    write_manifest,
+)
+from i24_sim.traffic import Trajectories, simulate_traffic
 from i24_sim.views import project_view
 
 __all__ = ["GPS_TOPIC", "TRUTH_TOPIC", "GenerationResult", "generate"]
@@ -65,76 +59,21 @@ __all__ = ["GPS_TOPIC", "TRUTH_TOPIC", "GenerationResult", "generate"]
 _NS = 1_000_000_000
 
 
-@dataclass(frozen=True)
-class GenerationResult:
-    """What was written and how long it took."""
-
-    path: Path
-    frames: int
-    cameras: int
-    detections: int
-    truth_boxes: int
-    traffic: TrafficStats
-    seconds: dict[str, float]
-
-
-def _site(scenario: Scenario) -> Site:
-    site = (builtin_site(scenario.road) if scenario.road.source == "builtin"
-            else calibration_site(scenario.road))
-    missing = {int(p) for p in scenario.artifacts.missing_poles}
-    if missing:  # App. 8: a pole whose cameras deliver nothing
-        site = dataclasses.replace(site, cameras=tuple(c for c in site.cameras
-                                                       if c.pole not in missing))
-        if not site.cameras:
-            raise ScenarioError(f"artifacts.missing_poles: {sorted(missing)} removes every "
-                                "camera of the road")
-    known = set(site.camera_ids)
-    for key in ("masked_regions", "privacy_masks"):
-        for cam in getattr(scenario.artifacts, key):
-            if cam not in known:
-                raise ScenarioError(f"artifacts.{key}.{cam}: no such camera "
-                                    f"(cameras: {', '.join(sorted(known))})")
-    return site
-
-
-def _reference(site: Site, scenario: Scenario, drift: DriftModel, seed: int) -> Calibration:
-    ref = reference_calibration(site, drift, scenario.drift.reference_noise_px, seed)
-    sides = {}
-    for cam in site.cameras:
-        for d, ext in cam.extent.items():
-            if (cam.camera_id, d) in ref:
-                r = ref[(cam.camera_id, d)]
-                side = CameraSide(cam.camera_id, d, r.h, r.p, ext, r.image_pts, r.state_pts)
-                if side.name in scenario.artifacts.undefined_sides:  # App. 8
-                    side = CameraSide(cam.camera_id, d, np.full((3, 3), np.nan),
-                                      np.full((3, 4), np.nan), ext)
-                sides[side.name] = side
-    return Calibration(site.roadway, sides, dict(MEAN_SIZE_FT))
-
-
-def _tracks(traj: Trajectories, rows: np.ndarray, stamp: int, x: np.ndarray | None = None,
-            y: np.ndarray | None = None) -> TracksArray:
-    n = len(rows)
-    return TracksArray(
-        stamp_ns=stamp, ids=traj.vid[rows].astype(np.uint64),
-        x=traj.x[rows] if x is None else x, y=traj.y[rows] if y is None else y,
-        length=traj.length[rows], width=traj.width[rows], height=traj.height[rows],
-        speed=traj.speed[rows] * traj.direction[rows], direction=traj.direction[rows],
-        classes=traj.cls[rows], confidences=np.ones(n),
-        status=np.full(n, TrackStatus.CONFIRMED))
-
-
 def generate(scenario: Scenario, seed: int, out: str | Path,
              progress: bool = True) -> GenerationResult:
-    """Simulate ``scenario`` with ``seed`` and write everything to the folder ``out``."""
+    """Simulate ``scenario`` with ``seed`` and write everything to the folder ``out``
+    (``detections.occlusion: boxes``: the corridor-scale streaming path,
+    :func:`~i24_sim.corridor.generate_corridor`)."""
     out = Path(out)
     if out.exists():
         raise BagError(out, "exists already; not overwriting (remove it or choose another)")
+    if scenario.detections.occlusion == "boxes":
+        return generate_corridor(scenario, seed, out, progress)
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
-    site = _site(scenario)
+    site = site_for(scenario)
     drift = DriftModel(site, scenario.drift, seed)
-    reference = _reference(site, scenario, drift, seed)
+    reference = reference_for(site, scenario, drift, seed)
     seconds["geometry"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     traj, stats = simulate_traffic(scenario, site, seed, progress)
@@ -163,9 +102,10 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
                       disable=not progress):
             stamp = start_ns + int(round(k * _NS / scenario.fps))
             rows = traj.at_frame(k)
-            writer.write(TRUTH_TOPIC, stamp, _tracks(traj, rows, stamp))
+            writer.write(TRUTH_TOPIC, stamp, truth_tracks(traj, rows, stamp))
             g = np.flatnonzero(gps_frame == k)
-            writer.write(GPS_TOPIC, stamp, _tracks(traj, gps_rows[g], stamp, gps_x[g], gps_y[g]))
+            writer.write(GPS_TOPIC, stamp, truth_tracks(traj, gps_rows[g], stamp, gps_x[g],
+                                                        gps_y[g]))
             corners_world, _ = roadway_to_state_corners(
                 traj.x[rows], traj.y[rows], traj.length[rows], traj.width[rows],
                 traj.height[rows], traj.direction[rows], site.roadway)
@@ -184,7 +124,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
                         true_p=true_p, fps=scenario.fps, start_ns=start_ns)
     result = GenerationResult(out, scenario.n_frames, len(cams), counts["detections"],
                               counts["truth"], stats, seconds)
-    _manifest(out, scenario, seed, result, site)
+    write_manifest(out, scenario, seed, result, site)
     return result
 
 
@@ -228,24 +168,3 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
             format="jpeg", data=jpeg.reshape(-1))
         writer.write(image_topic(cam.camera_id), stamp, msg,
                      msgtype="sensor_msgs/msg/CompressedImage")
-
-
-def _manifest(out: Path, scenario: Scenario, seed: int, result: GenerationResult,
-              site: Site) -> None:
-    doc = {
-        "scenario": dataclasses.asdict(scenario), "seed": seed,
-        "versions": {p: version(p) for p in ("numpy", "opencv-python-headless", "eclipse-sumo",
-                                             "rosbags")} | {"python": platform.python_version()},
-        "counts": {"frames": result.frames, "cameras": result.cameras,
-                   "detections": result.detections, "truth_boxes": result.truth_boxes,
-                   "vehicles": result.traffic.vehicles,
-                   "lane_changes": result.traffic.lane_changes,
-                   "collisions": result.traffic.collisions,
-                   "teleports": result.traffic.teleports},
-        "cameras": {c.camera_id: {"pole": c.pole, "extent": {("EB" if d > 0 else "WB"): e
-                                                              for d, e in c.extent.items()}}
-                    for c in site.cameras},
-        "covered_x_ft": site.covered_x,
-        "seconds": result.seconds,
-    }
-    (out / "manifest.json").write_text(json.dumps(doc, indent=1, default=str))

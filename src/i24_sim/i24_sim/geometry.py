@@ -12,6 +12,7 @@ Two sources:
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,7 @@ HEADING_RAD = np.deg2rad(-44.0)
 POLE_OFFSET_FT = -80.0          # poles beside the WB shoulder, as on I-24
 CAMERA_SPREAD_FT = 250.0        # along-road spacing of one pole's camera aim points
 MAX_RANGE_FT = 600.0            # farthest road a camera-side covers (horizontal distance)
+_POLE_RANGE = re.compile(r"P(\d{2})-P(\d{2})")
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,11 +141,30 @@ def builtin_site(cfg: RoadConfig) -> Site:
     return Site(roadway, x_range, cfg.lanes, cfg.lane_width_ft, tuple(cameras))
 
 
+def _camera_names(entries: tuple[str, ...], cal: Calibration, where: str) -> list[str]:
+    """``road.cameras`` with pole ranges (``P01-P40``) expanded to the cameras of those
+    poles that have a valid homography, in order, each name once."""
+    valid = sorted({s.camera_id for s in cal.sides.values() if s.valid})
+    names: list[str] = []
+    for entry in entries:
+        span = _POLE_RANGE.fullmatch(entry)
+        if span is None:
+            names.append(entry)
+            continue
+        lo, hi = int(span[1]), int(span[2])
+        found = [c for c in valid if c[1:3].isdigit() and lo <= int(c[1:3]) <= hi]
+        if not found:
+            raise ScenarioError(f"road.cameras: {entry} matches no camera with a valid "
+                                f"homography in {where}")
+        names += found
+    return list(dict.fromkeys(names))
+
+
 def calibration_site(cfg: RoadConfig) -> Site:
     """The real median and the named cameras of a calibration folder (``road.cameras``)."""
     cal = Calibration.load(cfg.calibration)
     cameras = []
-    for cam_id in cfg.cameras:
+    for cam_id in _camera_names(cfg.cameras, cal, cfg.calibration):
         sides = [s for s in cal.sides.values() if s.camera_id == cam_id and s.valid]
         if not sides:
             raise ScenarioError(f"road.cameras: {cam_id} is not in the calibration "
@@ -153,6 +174,11 @@ def calibration_site(cfg: RoadConfig) -> Site:
         pole = int(cam_id[1:3]) if cam_id[1:3].isdigit() else 0
         cameras.append((cam_id, pole, cam))
     x_range = (cal.roadway.curve.u_min, cal.roadway.curve.u_max)
+    if cfg.x_max_ft > 0:
+        if cfg.x_max_ft <= x_range[0]:
+            raise ScenarioError(f"road.x_max_ft: {cfg.x_max_ft:g} is before the road's start "
+                                f"({x_range[0]:g} ft)")
+        x_range = (x_range[0], min(x_range[1], cfg.x_max_ft))
     built = tuple(SimCamera(i, p, c, _extent(c, cal.roadway, x_range, cfg.lanes,
                                               cfg.lane_width_ft)) for i, p, c in cameras)
     return Site(cal.roadway, x_range, cfg.lanes, cfg.lane_width_ft, built)

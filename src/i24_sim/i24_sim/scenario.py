@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +23,7 @@ __all__ = [
     "DetectionConfig",
     "DriftConfig",
     "GpsConfig",
+    "OutputConfig",
     "RenderConfig",
     "RoadConfig",
     "Scenario",
@@ -30,6 +32,12 @@ __all__ = [
     "load_scenario",
 ]
 
+
+#: The detector model's occlusion estimates (``detections.occlusion``).
+OCCLUSION_MODELS = ("raster", "boxes")
+
+#: ``P01-P07_EB``: one side of every camera on a range of poles.
+_SIDE_RANGE = re.compile(r"P(\d{2})-P(\d{2})(_EB|_WB)")
 
 #: Longest scenario accepted (s): a day of traffic.
 MAX_DURATION_S = 24 * 3600.0
@@ -54,7 +62,9 @@ class RoadConfig:
     """Where the cameras are.
 
     ``source: builtin`` makes a curved freeway by code; ``source: calibration`` uses a real
-    calibration folder (``calibration``) and the named ``cameras`` on it.
+    calibration folder (``calibration``) and the named ``cameras`` on it (an entry
+    ``P01-P40`` names every camera of poles 1 to 40 with a valid homography); ``x_max_ft``
+    (> 0) ends the road there instead of at the median curve's end.
     """
 
     source: str = "builtin"
@@ -72,6 +82,7 @@ class RoadConfig:
     image_width: int = 960
     image_height: int = 540
     focal_px: float = 1000.0
+    x_max_ft: float = 0.0
 
     def validate(self) -> None:
         if self.source not in ("builtin", "calibration"):
@@ -85,6 +96,7 @@ class RoadConfig:
         for name in ("pole_spacing_ft", "camera_height_ft", "length_ft", "curve_radius_ft",
                      "yellow_offset_ft", "lane_width_ft", "focal_px"):
             _positive(f"road.{name}", getattr(self, name))
+        _positive("road.x_max_ft", self.x_max_ft, strict=False)
 
 
 @dataclass(frozen=True)
@@ -102,11 +114,32 @@ class TrafficConfig:
     bottleneck_start_s: float = -110.0   # relative to the recording start (warm-up < 0)
     bottleneck_duration_s: float = 100.0
     speed_limit_mph: float = 70.0
+    #: ``{start_s: factor}``: piecewise-constant demand (``demand_veh_h`` x factor from each
+    #: start, relative to the recording start; before the first, the first factor); empty:
+    #: constant demand.
+    demand_profile: dict[str, float] = field(default_factory=dict)
+    #: how often drivers decide (s; 0: every step): 0.5 s is a human reaction time and
+    #: makes SUMO several times faster on a crowded corridor
+    action_step_s: float = 0.0
+
+    def demand_segments(self) -> list[tuple[float, float]]:
+        """``[(start_s, veh_h), ...]`` sorted by start (one segment when constant)."""
+        if not self.demand_profile:
+            return [(-math.inf, self.demand_veh_h)]
+        pairs = sorted((float(k), v) for k, v in self.demand_profile.items())
+        return [(-math.inf if i == 0 else t, self.demand_veh_h * f)
+                for i, (t, f) in enumerate(pairs)]
 
     def validate(self) -> None:
         _positive("traffic.demand_veh_h", self.demand_veh_h)
+        for key, factor in self.demand_profile.items():
+            if not _is_number(key):
+                raise ScenarioError(f"traffic.demand_profile.{key}: the keys are start times "
+                                    "in s (numbers)")
+            _positive(f"traffic.demand_profile.{key}", factor, strict=False)
         _positive("traffic.warmup_s", self.warmup_s, strict=False)
         _positive("traffic.speed_limit_mph", self.speed_limit_mph)
+        _positive("traffic.action_step_s", self.action_step_s, strict=False)
         _positive("traffic.bottleneck_speed_mph", self.bottleneck_speed_mph)
         _positive("traffic.bottleneck_duration_s", self.bottleneck_duration_s, strict=False)
         _positive("traffic.bottleneck_lanes_closed", self.bottleneck_lanes_closed, strict=False)
@@ -184,8 +217,15 @@ class DetectionConfig:
     duplicate_rate: float = 0.03
     class_confusion: float = 0.05
     min_visible_fraction: float = 0.25
+    #: how hidden each box is: ``raster`` (its pixels on a 1/4-resolution mask, per frame) or
+    #: ``boxes`` (its image rectangle against the nearer ones', a block of frames at once:
+    #: corridor scale; needs ``render.enabled: false``)
+    occlusion: str = "raster"
 
     def validate(self) -> None:
+        if self.occlusion not in OCCLUSION_MODELS:
+            raise ScenarioError(f"detections.occlusion: must be one of "
+                                f"{', '.join(OCCLUSION_MODELS)}, got {self.occlusion!r}")
         for name in ("miss_rate", "far_miss_rate", "occluded_miss_rate", "duplicate_rate",
                      "class_confusion", "min_visible_fraction"):
             _fraction(f"detections.{name}", getattr(self, name))
@@ -215,8 +255,9 @@ class ArtifactsConfig:
 
     Attributes:
         missing_poles: pole numbers whose cameras deliver nothing.
-        undefined_sides: camera-sides (``P01C01_EB``) whose reference homography is
-            undefined (NaN), as the EB sides of poles 1-7 in the I-24 Video data.
+        undefined_sides: camera-sides (``P01C01_EB``, or ``P01-P07_EB`` for that side of
+            every camera on poles 1 to 7) whose reference homography is undefined (NaN), as
+            the EB sides of poles 1-7 in the I-24 Video data.
         masked_regions: ``{camera_id: [[x, y], ...]}`` image polygons where the detector is
             blind (its boxes there are dropped).
         privacy_masks: ``{camera_id: [[x, y], ...]}`` image polygons blacked out in frames.
@@ -226,6 +267,15 @@ class ArtifactsConfig:
     undefined_sides: tuple[str, ...] = ()
     masked_regions: dict[str, list[list[float]]] = field(default_factory=dict)
     privacy_masks: dict[str, list[list[float]]] = field(default_factory=dict)
+
+    def side_undefined(self, name: str) -> bool:
+        """Whether the camera-side ``name`` (``P03C02_EB``) is among ``undefined_sides``."""
+        for entry in self.undefined_sides:
+            span = _SIDE_RANGE.fullmatch(entry)
+            if entry == name or (span and name.endswith(span[3]) and name[1:3].isdigit()
+                                 and int(span[1]) <= int(name[1:3]) <= int(span[2])):
+                return True
+        return False
 
     def validate(self) -> None:
         for pole in self.missing_poles:
@@ -243,6 +293,29 @@ class ArtifactsConfig:
 
 
 @dataclass(frozen=True)
+class OutputConfig:
+    """How the run is written (``detections.occlusion: boxes`` runs; the others write one
+    file, every camera's truth pixel boxes, from one process).
+
+    Attributes:
+        block_s: seconds of traffic simulated, then turned into detections, at a time.
+        workers: processes making detections (0: one per core).
+        split_mb: start a new ``.mcap`` file of the bag past this size (0: one file).
+        image_truth: also write every camera's truth pixel boxes (``truth/boxes_image``).
+    """
+
+    block_s: float = 10.0
+    workers: int = 0
+    split_mb: float = 0.0
+    image_truth: bool = True
+
+    def validate(self) -> None:
+        _positive("output.block_s", self.block_s)
+        _positive("output.workers", self.workers, strict=False)
+        _positive("output.split_mb", self.split_mb, strict=False)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One synthetic run."""
 
@@ -257,6 +330,7 @@ class Scenario:
     detections: DetectionConfig = field(default_factory=DetectionConfig)
     gps: GpsConfig = field(default_factory=GpsConfig)
     artifacts: ArtifactsConfig = field(default_factory=ArtifactsConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
 
     def validate(self) -> None:
         _positive("duration_s", self.duration_s)
@@ -267,8 +341,11 @@ class Scenario:
         if self.fps not in (1.0, 2.0, 5.0, 10.0, 15.0, 30.0):
             raise ScenarioError(f"fps: must be one of 1, 2, 5, 10, 15, 30, got {self.fps}")
         for part in (self.road, self.traffic, self.drift, self.render, self.detections,
-                     self.gps, self.artifacts):
+                     self.gps, self.artifacts, self.output):
             part.validate()
+        if self.detections.occlusion == "boxes" and self.render.enabled:
+            raise ScenarioError("detections.occlusion: boxes makes detections only; set "
+                                "render.enabled: false")
 
     @property
     def n_frames(self) -> int:

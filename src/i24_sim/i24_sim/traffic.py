@@ -10,10 +10,12 @@ back-bottom-centre reference of the roadway boxes: ``x = front - d * length``.
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,12 +26,15 @@ from i24_msgs_py.classes import MEAN_SIZE_FT, class_from_name
 from i24_sim.geometry import Site, lane_centres
 from i24_sim.scenario import Scenario, ScenarioError
 
-__all__ = ["TrafficStats", "Trajectories", "simulate_traffic", "sumo_binary"]
+__all__ = ["DIRECTIONS", "TrafficPart", "TrafficStats", "Trajectories", "simulate_traffic",
+           "sumo_binary", "traffic_blocks"]
 
 FT_PER_M = 1.0 / 0.3048
 MPH_TO_MPS = 0.44704
 _SIZE_JITTER = 0.05
 _LANE_CHANGE_S = 3.0
+_NECK_LENGTH_FT = 300.0     # the bottleneck edge's length
+DIRECTIONS = ("eb", "wb")   # SUMO's names of the two roads
 
 
 @dataclass(frozen=True)
@@ -52,6 +57,18 @@ class Trajectories:
     width: np.ndarray
     height: np.ndarray
     cls: np.ndarray
+
+    @classmethod
+    def concatenate(cls, parts: list[Trajectories]) -> Trajectories:
+        """One table of consecutive blocks (each sorted by frame, frames increasing)."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        if not parts:
+            return cls(*(np.zeros(0, dt) for dt in (np.int64, np.int64, float, float, float,
+                                                     np.int8, float, float, float, np.uint8)))
+        return cls(*(np.concatenate([getattr(p, n) for p in parts]) for n in names))
+
+    def __len__(self) -> int:
+        return len(self.frame)
 
     def at_frame(self, k: int) -> np.ndarray:
         """Row indices of frame ``k`` (rows are sorted by frame)."""
@@ -80,11 +97,13 @@ def sumo_binary() -> str:
 
 
 def _write_network(folder: Path, length_m: float, split_m: tuple[float, float],
-                   lanes: int, speed: float) -> Path:
+                   lanes: int, speed: float, directions: tuple[str, ...]) -> Path:
     a, b = split_m
     nodes = ["<nodes>"]
     edges = ["<edges>"]
     for d, y in (("eb", 0.0), ("wb", 100.0)):
+        if d not in directions:
+            continue
         for i, x in enumerate((0.0, a, b, length_m)):
             nodes.append(f'  <node id="{d}{i}" x="{x:.3f}" y="{y}"/>')
         for i, name in enumerate(("up", "neck", "down")):
@@ -101,7 +120,8 @@ def _write_network(folder: Path, length_m: float, split_m: tuple[float, float],
     return net
 
 
-def _write_routes(folder: Path, scenario: Scenario) -> tuple[Path, dict[str, int]]:
+def _write_routes(folder: Path, scenario: Scenario,
+                  directions: tuple[str, ...]) -> tuple[Path, dict[str, int]]:
     mix = {class_from_name(k): v for k, v in scenario.traffic.class_mix.items() if v > 0}
     total = sum(mix.values())
     end = scenario.traffic.warmup_s + scenario.duration_s + 1
@@ -117,14 +137,23 @@ def _write_routes(folder: Path, scenario: Scenario) -> tuple[Path, dict[str, int
                      f'width="{width:.3f}" height="{height:.3f}" minGap="2.0" '
                      f'speedFactor="normc(1.0,0.1,0.6,1.4)" lcStrategic="1" '
                      f'lcSpeedGain="1.5"/>')
-    lines.append('  <route id="eb" edges="eb_up eb_neck eb_down"/>')
-    lines.append('  <route id="wb" edges="wb_up wb_neck wb_down"/>')
-    for d in ("eb", "wb"):
-        for cls, share in mix.items():
-            rate = scenario.traffic.demand_veh_h * share / total
-            lines.append(f'  <flow id="{d}_{cls.name.lower()}" type="{cls.name.lower()}" '
-                         f'route="{d}" begin="0" end="{end:.1f}" vehsPerHour="{rate:.2f}" '
-                         f'departLane="random" departSpeed="max" departPos="base"/>')
+    for d in directions:
+        lines.append(f'  <route id="{d}" edges="{d}_up {d}_neck {d}_down"/>')
+    warm = scenario.traffic.warmup_s
+    segments = scenario.traffic.demand_segments()
+    for i, (start, veh_h) in enumerate(segments):
+        begin = max(0.0, start + warm)
+        stop = min(end, segments[i + 1][0] + warm) if i + 1 < len(segments) else end
+        if stop <= begin or veh_h <= 0:
+            continue
+        suffix = f"_{i}" if len(segments) > 1 else ""
+        for d in directions:
+            for cls, share in mix.items():
+                rate = veh_h * share / total
+                lines.append(f'  <flow id="{d}_{cls.name.lower()}{suffix}" '
+                             f'type="{cls.name.lower()}" route="{d}" begin="{begin:.1f}" '
+                             f'end="{stop:.1f}" vehsPerHour="{rate:.2f}" departLane="random" '
+                             'departSpeed="max" departPos="base"/>')
     lines.append("</routes>")
     path = folder / "routes.rou.xml"
     path.write_text("\n".join(lines))
@@ -134,36 +163,116 @@ def _write_routes(folder: Path, scenario: Scenario) -> tuple[Path, dict[str, int
 def simulate_traffic(scenario: Scenario, site: Site, seed: int,
                      progress: bool = True) -> tuple[Trajectories, TrafficStats]:
     """Run SUMO for warm-up + duration at 1/fps steps; return the recorded truth."""
+    blocks = traffic_blocks(scenario, site, seed, scenario.n_frames, progress)
+    parts = []
+    while True:
+        try:
+            parts.append(next(blocks))
+        except StopIteration as done:
+            return Trajectories.concatenate(parts), done.value
+
+
+@dataclass(frozen=True)
+class TrafficPart:
+    """Which directions one SUMO run simulates, and how its vehicles are numbered
+    (``n * vid_stride + vid_offset`` for its ``n``-th vehicle): the two directions never
+    interact, so they can run as two simulations on two cores."""
+
+    directions: tuple[str, ...] = DIRECTIONS
+    vid_stride: int = 1
+    vid_offset: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.directions or set(self.directions) - set(DIRECTIONS):
+            raise ScenarioError(f"TrafficPart.directions: some of {DIRECTIONS}, got "
+                                f"{self.directions}")
+        if self.vid_stride < 1 or not 0 <= self.vid_offset < self.vid_stride:
+            raise ScenarioError("TrafficPart: needs vid_stride >= 1 and 0 <= vid_offset < "
+                                "vid_stride")
+
+    def sizes_rng(self, seed: int) -> np.random.Generator:
+        whole = self == TrafficPart()
+        return np.random.default_rng(seed if whole else [seed, self.vid_offset])
+
+
+def traffic_blocks(scenario: Scenario, site: Site, seed: int, block_frames: int,
+                   progress: bool = True, part: TrafficPart = TrafficPart()
+                   ) -> Iterator[Trajectories]:
+    """Run SUMO and yield the recorded truth in blocks of ``block_frames`` frames (the last
+    may be shorter; memory stays that of one block), of the directions of ``part``.  The
+    generator's return value (the ``StopIteration`` value) is the run's
+    :class:`TrafficStats`."""
     import libsumo
     from libsumo import constants as tc
 
+    if block_frames < 1:
+        raise ScenarioError(f"block_frames: must be >= 1, got {block_frames}")
     cfg = scenario.traffic
     length_ft = site.x_range[1] - site.x_range[0]
-    neck = (cfg.bottleneck_x_ft, cfg.bottleneck_x_ft + 300.0)
+    neck = (cfg.bottleneck_x_ft, cfg.bottleneck_x_ft + _NECK_LENGTH_FT)
     split_m = (neck[0] / FT_PER_M, neck[1] / FT_PER_M)
     step = 1.0 / scenario.fps
     with tempfile.TemporaryDirectory(prefix="i24sim_") as tmp:
         folder = Path(tmp)
         net = _write_network(folder, length_ft / FT_PER_M, split_m, site.lanes,
-                             cfg.speed_limit_mph * MPH_TO_MPS)
-        routes, type_class = _write_routes(folder, scenario)
+                             cfg.speed_limit_mph * MPH_TO_MPS, part.directions)
+        routes, type_class = _write_routes(folder, scenario, part.directions)
         libsumo.start(["sumo", "-n", str(net), "-r", str(routes), "--step-length", f"{step}",
                        "--seed", str(seed), "--no-step-log", "true", "--no-warnings", "true",
                        "--lanechange.duration", f"{_LANE_CHANGE_S}",
                        "--step-method.ballistic", "true", "--time-to-teleport", "-1",
                        "--collision.action", "warn", "--default.action-step-length",
-                       f"{step}"])
+                       f"{cfg.action_step_s or step}"])
         try:
-            return _run(libsumo, tc, scenario, site, seed, type_class, length_ft, progress)
+            return (yield from _run(libsumo, tc, scenario, site, seed, type_class, length_ft,
+                                    block_frames, progress, part))
         finally:
             libsumo.close()
 
 
+class _Recorder:
+    """Per-step SUMO subscription results -> rows ``[frame, vid, dist, lane, lat, speed,
+    dir]`` (dist ft along the direction's road), lane changes counted on the way."""
+
+    def __init__(self, tc, edge_offset_ft: dict[str, float], part: TrafficPart) -> None:
+        self.tc = tc
+        self.part = part
+        self.edge_offset_ft = edge_offset_ft
+        self.vids: dict[str, int] = {}
+        self.last_lane = np.full(1024, -1, np.int64)   # per vehicle number; -1: not seen
+        self.lane_changes = 0
+
+    def number(self, vid: str) -> int:
+        n = self.vids.setdefault(vid, len(self.vids))
+        if n >= len(self.last_lane):
+            self.last_lane = np.concatenate([self.last_lane, np.full(len(self.last_lane), -1)])
+        return n
+
+    def rows(self, frame: int, results: dict) -> np.ndarray:
+        tc = self.tc
+        values = list(results.values())
+        roads = [r[tc.VAR_ROAD_ID] for r in values]
+        n = np.fromiter((self.vids[v] for v in results), np.int64, len(values))
+        lane = np.fromiter((r[tc.VAR_LANE_INDEX] for r in values), np.int64, len(values))
+        pos = np.fromiter((r[tc.VAR_LANEPOSITION] for r in values), float, len(values))
+        lat = np.fromiter((r[tc.VAR_LANEPOSITION_LAT] for r in values), float, len(values))
+        speed = np.fromiter((r[tc.VAR_SPEED] for r in values), float, len(values))
+        offset = np.array([self.edge_offset_ft.get(r, np.nan) for r in roads])
+        eb = np.array([r.startswith("eb") for r in roads])
+        last = self.last_lane[n]
+        self.lane_changes += int(((last >= 0) & (last != lane)).sum())
+        self.last_lane[n] = lane
+        vid = n * self.part.vid_stride + self.part.vid_offset
+        return np.column_stack([np.full(len(values), frame), vid, offset + pos * FT_PER_M,
+                                lane, lat * FT_PER_M, speed * FT_PER_M,
+                                np.where(eb, 1.0, -1.0)])
+
+
 def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
-         type_class: dict[str, int], length_ft: float,
-         progress: bool) -> tuple[Trajectories, TrafficStats]:
+         type_class: dict[str, int], length_ft: float, block_frames: int,
+         progress: bool, part: TrafficPart) -> Iterator[Trajectories]:
     cfg = scenario.traffic
-    rng = np.random.default_rng(seed)
+    rng = part.sizes_rng(seed)
     step = 1.0 / scenario.fps
     warm = int(round(cfg.warmup_s / step))
     total = warm + scenario.n_frames
@@ -171,19 +280,16 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
     neck_end = neck_start + int(round(cfg.bottleneck_duration_s / step))
     free_speed = cfg.speed_limit_mph * MPH_TO_MPS
     edge_offset_ft = {}
-    offset = 0.0
-    for d in ("eb", "wb"):
+    for d in part.directions:
         offset = 0.0
         for name in ("up", "neck", "down"):
             edge_offset_ft[f"{d}_{name}"] = offset
             offset += libsumo.lane.getLength(f"{d}_{name}_0") * FT_PER_M
-    del offset
     centres = lane_centres(site.lanes, site.lane_width)
-    vids: dict[str, int] = {}
+    recorder = _Recorder(tc, edge_offset_ft, part)
     sizes: dict[int, tuple[float, float, float, int]] = {}
     rows: list[np.ndarray] = []
-    collisions = teleports = lane_changes = 0
-    last_lane: dict[int, int] = {}
+    collisions = teleports = 0
     variables = [tc.VAR_ROAD_ID, tc.VAR_LANEPOSITION, tc.VAR_LANE_INDEX, tc.VAR_SPEED,
                  tc.VAR_LANEPOSITION_LAT]
     for k in tqdm(range(total), desc="SUMO", unit="step", disable=not progress,
@@ -191,47 +297,38 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
         if k in (neck_start, neck_end):
             _set_bottleneck(libsumo, site.lanes, cfg.bottleneck_lanes_closed,
                             cfg.bottleneck_speed_mph * MPH_TO_MPS if k == neck_start
-                            else free_speed, closed=k == neck_start)
+                            else free_speed, closed=k == neck_start,
+                            directions=part.directions)
         libsumo.simulationStep()
         collisions += libsumo.simulation.getCollidingVehiclesNumber()
         teleports += libsumo.simulation.getStartingTeleportNumber()
         for vid in libsumo.simulation.getDepartedIDList():
-            n = vids.setdefault(vid, len(vids))
+            n = recorder.number(vid)
             cls = type_class[libsumo.vehicle.getTypeID(vid)]
             mean = np.array(MEAN_SIZE_FT[cls]) * np.clip(
                 1 + _SIZE_JITTER * rng.standard_normal(3), 0.8, 1.2)
             libsumo.vehicle.setLength(vid, mean[0] / FT_PER_M)
             libsumo.vehicle.setWidth(vid, mean[1] / FT_PER_M)
-            sizes[n] = (mean[0], mean[1], mean[2], cls)
+            sizes[n * part.vid_stride + part.vid_offset] = (mean[0], mean[1], mean[2], cls)
             libsumo.vehicle.subscribe(vid, variables)
         if k < warm:
             continue
-        results = libsumo.vehicle.getAllSubscriptionResults()
-        if not results:
-            continue
         frame = k - warm
-        block = np.empty((len(results), 6))
-        for i, (vid, r) in enumerate(results.items()):
-            road = r[tc.VAR_ROAD_ID]
-            n = vids[vid]
-            lane = r[tc.VAR_LANE_INDEX]
-            if last_lane.get(n, lane) != lane:
-                lane_changes += 1
-            last_lane[n] = lane
-            block[i] = (n, edge_offset_ft.get(road, np.nan) + r[tc.VAR_LANEPOSITION] * FT_PER_M,
-                        lane, r[tc.VAR_LANEPOSITION_LAT] * FT_PER_M, r[tc.VAR_SPEED] * FT_PER_M,
-                        1.0 if road.startswith("eb") else -1.0)
-        rows.append(np.column_stack([np.full(len(block), frame), block]))
-    data = np.concatenate(rows) if rows else np.zeros((0, 7))
-    data = data[np.isfinite(data[:, 2])]
-    return _to_trajectories(data, sizes, centres, site, length_ft), TrafficStats(
-        collisions, teleports, lane_changes, len(vids))
+        results = libsumo.vehicle.getAllSubscriptionResults()
+        if results:
+            rows.append(recorder.rows(frame, results))
+        if (frame + 1) % block_frames == 0 or k == total - 1:
+            data = np.concatenate(rows) if rows else np.zeros((0, 7))
+            rows = []
+            yield _to_trajectories(data[np.isfinite(data[:, 2])], sizes, centres, site,
+                                   length_ft)
+    return TrafficStats(collisions, teleports, recorder.lane_changes, len(recorder.vids))
 
 
 def _set_bottleneck(libsumo, lanes: int, n_closed: int, speed: float,
-                    closed: bool) -> None:
+                    closed: bool, directions: tuple[str, ...]) -> None:
     """Close the ``n_closed`` rightmost lanes of each bottleneck edge and limit its speed."""
-    for d in ("eb", "wb"):
+    for d in directions:
         libsumo.edge.setMaxSpeed(f"{d}_neck", speed)
         for lane in range(min(n_closed, lanes - 1)):
             libsumo.lane.setDisallowed(f"{d}_neck_{lane}",
@@ -243,9 +340,8 @@ def _to_trajectories(data: np.ndarray, sizes: dict[int, tuple[float, float, floa
     frame, vid = data[:, 0].astype(np.int64), data[:, 1].astype(np.int64)
     dist, lane, lat, speed, d = data[:, 2], data[:, 3].astype(np.int64), data[:, 4], \
         data[:, 5], data[:, 6].astype(np.int8)
-    size = np.array([sizes[int(v)] for v in np.unique(vid)])
-    lookup = {int(v): i for i, v in enumerate(np.unique(vid))}
-    idx = np.array([lookup[int(v)] for v in vid], dtype=np.int64)
+    uniq, idx = np.unique(vid, return_inverse=True)
+    size = np.array([sizes[int(v)] for v in uniq]).reshape(-1, 4)
     length, width, height, cls = size[idx, 0], size[idx, 1], size[idx, 2], size[idx, 3]
     # SUMO lane 0 is the rightmost (outermost) lane; lateral offset is positive to the left.
     lane_y = centres[site.lanes - 1 - lane]

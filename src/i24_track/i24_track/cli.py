@@ -13,22 +13,20 @@ import argparse
 import json
 import math
 import sys
-import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from i24_calib.calibration import Calibration
-from i24_msgs_py.arrays import TracksArray
-from i24_msgs_py.bag import BagReader, BagWriter
+from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.cli_args import number
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRUTH_TOPIC
 from i24_track.batch import (
     has_roadway_detections,
-    roadway_detection_steps,
-    roadway_steps,
-    run_tracker,
+    stream_roadway_detection_steps,
+    stream_roadway_steps,
+    track_to_bags,
 )
 from i24_track.eval_inputs import (
     check_same_scenario,
@@ -50,7 +48,6 @@ from i24_track.projection import ProjectionStats
 from i24_track.protocol import GpsProtocol, frames_time_range, score_gps, scored_range
 from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
-from i24_track.trajectories import to_frames
 
 __all__ = ["main_bench", "main_eval", "main_track"]
 
@@ -67,41 +64,31 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
 
 
 def _steps(bag: Path, calibration: Path | None, homographies: Sequence[Path] = (),
-           step_s: float = 0.0, progress: bool = True, strict: bool = False
-           ) -> tuple[list[Step], ProjectionStats]:
-    """The bag's detections as roadway steps (what every tracker then runs on): per-camera
-    image boxes projected with the calibration, or fused roadway boxes as they are.  A
-    truncated bag or a bad chunk is a warning (``strict``: an error)."""
-    stats = ProjectionStats()
+           step_s: float = 0.0, progress: bool = True, strict: bool = False,
+           stats: ProjectionStats | None = None) -> Iterator[Step]:
+    """The bag's detections as a stream of roadway steps (what every tracker then runs on):
+    per-camera image boxes projected with the calibration, or fused roadway boxes as they
+    are.  A truncated bag or a bad chunk is a warning once the stream ends (``strict``: an
+    error)."""
+    stats = stats if stats is not None else ProjectionStats()
     if calibration is None and has_roadway_detections(bag):
         if homographies:
             raise I24Error(f"{bag}: holds roadway detections already; --homographies applies "
                            "to per-camera image boxes only")
-        steps = roadway_detection_steps(bag, step_s, progress, strict, stats)
+        yield from stream_roadway_detection_steps(bag, step_s, progress, strict, stats)
     else:
         cal = Calibration.load(calibration or bag / "calibration")
         records = [r for path in homographies
                    for _, r in BagReader(path, strict=strict).arrays([HOMOGRAPHY_TOPIC])]
-        steps = roadway_steps(bag, cal, stats, records, step_s, progress, strict)
+        yield from stream_roadway_steps(bag, cal, stats, records, step_s, progress, strict)
     for problem in stats.problems:
         print(f"warning: {problem} (--strict refuses it)", file=sys.stderr)
-    return steps, stats
 
 
-def _track(steps: list[Step], name: str, truth: list[TracksArray] | None,
-           progress: bool = True) -> tuple[list[TracksArray], float, int]:
-    """One tracker over ``steps``: its tracks on the steps' stamps, seconds, boxes."""
-    t0 = time.perf_counter()
-    trajectories = run_tracker(make_tracker(name, truth=truth), steps, progress)
-    seconds = time.perf_counter() - t0
-    return to_frames(trajectories, [f.stamp_ns for f in steps]), seconds, \
-        sum(len(f) for f in steps)
-
-
-def _write_tracks(path: Path, tracks: Sequence[TracksArray]) -> None:
-    with BagWriter(path) as writer:
-        for frame in tracks:
-            writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
+def _check_out(path: Path) -> None:
+    if path.exists():
+        raise I24Error(f"{path}: exists already; not overwriting (remove it or choose "
+                       "another)")
 
 
 def _cmd_track(argv: Sequence[str] | None) -> int:
@@ -124,16 +111,17 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
     args = p.parse_args(argv)
     if not 0.0 <= args.step_s <= 1.0:
         raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
-    steps, stats = _steps(args.bag, args.calibration, args.homographies, args.step_s,
-                          progress=not args.quiet, strict=args.strict)
+    _check_out(args.out)
+    stats = ProjectionStats()
+    steps = _steps(args.bag, args.calibration, args.homographies, args.step_s,
+                   progress=not args.quiet, strict=args.strict, stats=stats)
     truth = load_truth(args.bag) if args.tracker == "oracle" else None
-    tracks, seconds, n_boxes = _track(steps, args.tracker, truth, progress=not args.quiet)
-    _write_tracks(args.out, tracks)
+    run = track_to_bags({args.tracker: make_tracker(args.tracker, truth=truth)}, steps,
+                        {args.tracker: args.out}, progress=not args.quiet)[args.tracker]
     write_source(args.out, args.bag, {"tracker": args.tracker})
-    ids = {int(i) for t in tracks for i in t.ids}
-    print(f"i24-track: {args.tracker}: {n_boxes} boxes ({stats.dropped or 'none'} dropped in "
-          f"projection) -> {len(ids)} tracks in {seconds:.1f} s ({n_boxes / seconds:,.0f} "
-          f"boxes/s); wrote {args.out}")
+    print(f"i24-track: {args.tracker}: {run.boxes} boxes ({stats.dropped or 'none'} dropped "
+          f"in projection) -> {run.ids} tracks in {run.seconds:.1f} s "
+          f"({run.boxes_per_s:,.0f} boxes/s in the tracker); wrote {args.out}")
     return 0
 
 
@@ -246,17 +234,23 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     lines = ["| tracker | HOTA | DetA | AssA | MOTA | IDF1 | Recall | IDs/GT | IDsw | det/s |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     results = {}
-    steps, _ = _steps(args.bag, None, step_s=args.step_s,   # once, for every tracker
-                      progress=not args.quiet, strict=args.strict)
+    outs = {name: args.out / "tracks" / name for name in args.trackers}
+    for out in outs.values():
+        _check_out(out)
+    (args.out / "tracks").mkdir(exist_ok=True)
+    trackers = {name: make_tracker(name, truth=truth) for name in args.trackers}
+    steps = _steps(args.bag, None, step_s=args.step_s, progress=not args.quiet,
+                   strict=args.strict)   # made once, each step given to every tracker
+    runs = track_to_bags(trackers, steps, outs, progress=not args.quiet)
     for name in args.trackers:
-        tracks, seconds, n_boxes = _track(steps, name, truth, progress=not args.quiet)
+        tracks = load_tracks(outs[name]).frames
         s = score_tracks(truth, tracks, x_range) if det_range is None else \
             score_gps(truth, tracks, det_range, GpsProtocol(x_range=x_range))[0]
-        results[name] = {**s.__dict__, "det_per_s": n_boxes / seconds}
+        rate = runs[name].boxes_per_s
+        results[name] = {**s.__dict__, "det_per_s": rate}
         lines.append(f"| {name} | {s.hota:.3f} | {s.det_a:.3f} | {s.ass_a:.3f} | "
                      f"{s.mota:.3f} | {s.idf1:.3f} | {s.recall:.3f} | {s.ids_per_gt:.2f} | "
-                     f"{s.idsw} | "
-                     f"{n_boxes / seconds:,.0f} |")
+                     f"{s.idsw} | {rate:,.0f} |")
     table = "\n".join(lines)
     (args.out / "trackers.md").write_text(table + "\n")
     (args.out / "trackers.json").write_text(json.dumps(results, indent=1))

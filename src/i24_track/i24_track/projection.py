@@ -20,7 +20,8 @@ from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
 from i24_msgs_py.classes import NUM_CLASSES
 from i24_msgs_py.errors import I24Error
 
-__all__ = ["ProjectionStats", "TimedCalibration", "project_image_boxes", "project_image_frames"]
+__all__ = ["ProjectionStats", "TimedCalibration", "project_corners", "project_image_boxes",
+           "project_image_frames"]
 
 _EXTENT_MARGIN_FT = 20.0
 
@@ -61,7 +62,7 @@ def project_image_frames(frames: Sequence[ImageBoxesArray], calibration: Calibra
     corners = np.concatenate([f.corners for f in frames])
     classes = np.concatenate([f.classes for f in frames])
     confidences = np.concatenate([f.confidences for f in frames])
-    cols, direction, keep = _project(camera_id, corners, classes, calibration, stats)
+    cols, direction, keep = project_corners(camera_id, corners, classes, calibration, stats)
     frame_of = np.repeat(np.arange(len(frames)), counts)[keep]
     bounds = np.searchsorted(frame_of, np.arange(1, len(frames)))
     out_cols = {name: np.split(v[keep], bounds) for name, v in cols.items()}
@@ -73,11 +74,12 @@ def project_image_frames(frames: Sequence[ImageBoxesArray], calibration: Calibra
         **{name: v[k] for name, v in out_cols.items()}) for k, f in enumerate(frames)]
 
 
-def _project(camera_id: str, corners: np.ndarray, classes: np.ndarray,
-             calibration: Calibration, stats: ProjectionStats | None
-             ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
-    """Roadway columns (N,) of boxes (N, 8, 2) px, their direction, and which are kept (a box
-    whose fitted height is <= 0 takes its class's height, counted)."""
+def project_corners(camera_id: str, corners: np.ndarray, classes: np.ndarray,
+                    calibration: Calibration, stats: ProjectionStats | None
+                    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """Roadway columns (N,) (``x``, ``y``, ``length``, ``width``, ``height``) of one
+    camera's boxes (N, 8, 2) px, their direction (N,), and which are kept (N,) bool (a box
+    whose fitted height is <= 0 takes its class's height, counted): the bulk core."""
     n = len(corners)
     best = np.full(n, -1)
     results = {}

@@ -49,7 +49,28 @@ class TrajectoryLog:
         self._ids = np.zeros(0, np.int64)        # per segment: its track id
         self._direction = np.zeros(0, np.int8)   # per segment: its direction of travel
         self._kept = np.zeros(0, bool)           # per segment: ended kept (or still open)
+        self._open = np.zeros(0, bool)           # per segment: not ended yet
         self._chunks: list[tuple[np.ndarray, ...]] = []
+
+    @property
+    def segment_ids(self) -> np.ndarray:
+        """(S,) track id of each segment."""
+        return self._ids
+
+    @property
+    def segment_direction(self) -> np.ndarray:
+        """(S,) direction of travel of each segment."""
+        return self._direction
+
+    @property
+    def segment_open(self) -> np.ndarray:
+        """(S,) whether each segment is still open."""
+        return self._open
+
+    @property
+    def segment_kept(self) -> np.ndarray:
+        """(S,) whether each segment ended kept (or is still open)."""
+        return self._kept
 
     def __len__(self) -> int:
         """Records appended so far."""
@@ -61,6 +82,7 @@ class TrajectoryLog:
         self._ids = np.concatenate([self._ids, np.asarray(ids, np.int64)])
         self._direction = np.concatenate([self._direction, np.asarray(direction, np.int8)])
         self._kept = np.concatenate([self._kept, np.ones(len(ids), bool)])
+        self._open = np.concatenate([self._open, np.ones(len(ids), bool)])
         return np.arange(first, len(self._ids), dtype=np.int64)
 
     def append(self, segments: np.ndarray, stamps_ns: np.ndarray, states: np.ndarray,
@@ -76,6 +98,16 @@ class TrajectoryLog:
     def close(self, segments: np.ndarray, kept: np.ndarray) -> None:
         """End ``segments`` (N,), each kept or dropped as ``kept`` (N,) bool says."""
         self._kept[np.asarray(segments, np.int64)] = np.asarray(kept, bool)
+        self._open[np.asarray(segments, np.int64)] = False
+
+    def take(self) -> tuple[np.ndarray, ...]:
+        """The records appended since the last call, concatenated: (segments, stamps,
+        states, classes, confidences); the log forgets them (a streaming writer's)."""
+        chunks, self._chunks = self._chunks, []
+        if not chunks:
+            return (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 6)),
+                    np.zeros(0, np.uint8), np.zeros(0))
+        return tuple(np.concatenate(c) for c in zip(*chunks, strict=True))
 
     def trajectories(self, min_length: int = 1) -> list[Trajectory]:
         """The kept segments' records grouped by id, in time order, by id; trajectories of
