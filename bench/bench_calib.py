@@ -2,13 +2,17 @@
 
 Boxes are made in roadway coordinates inside a real I-24 camera-side's field of view,
 projected into its image with a consistent P, and converted back (footprint through H,
-height fit, back/front centres to the median, sizes).  Prints boxes/s, median of runs.
-Target (issue 3): >= 500,000 boxes/s; the whole instrument makes ~34,400 detections/s.
+height fit, back/front centres to the median, sizes).  Prints boxes/s, median of runs, by
+the wall clock and by the process's CPU time (the same on an idle core; on a shared one the
+CPU time leaves out the other processes' turns).  Target (issue 15): >= 2,000,000 boxes/s
+on one core (issue 3: 500,000); the whole instrument makes ~34,400 detections/s.
 Then the same boxes as camera frames of ``--per-frame`` boxes: one projection call per frame
 (the roadway projection node's path) against all frames in one call (offline batch
 tracking's ``project_image_frames``; ``--no-frames`` skips it).  Last, the closest-point
 search alone (points/s) on the trusted range of the median and around the stored spline's
-kink (x 25,800-26,900 ft, where the search must fall back to its global stage).
+kink (x 25,800-26,900 ft, where the search must fall back to its global stage): the exact
+``closest`` and the bulk path's ``closest_frames`` (the same search, with each foot's normal
+and arc length).
 
     .venv/bin/python bench/bench_calib.py [--boxes 200000] [--runs 7] [--per-frame 5]
         [--no-frames] [--points 400000]
@@ -59,19 +63,21 @@ def main() -> None:
              rng.uniform(10, 70, n), rng.uniform(5, 9, n), rng.uniform(4, 14, n),
              np.full(n, direction, np.int8))
     corners, _ = cal.roadway_to_image(camera, direction, *boxes)
-    rates = []
+    rates, cpu_rates = [], []
     for _ in range(args.runs):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         result = cal.image_to_roadway(camera, direction, corners)
+        cpu_rates.append(n / max(time.process_time() - c, 1e-9))
         rates.append(n / (time.perf_counter() - t))
     ok = result.reason == 0
     err = np.abs(result.x[ok] - boxes[0][ok]).max()
     med = statistics.median(rates)
     print(f"image boxes -> roadway boxes, {n:,} boxes on {args.side}, median of {args.runs}: "
-          f"{med:,.0f} boxes/s (min {min(rates):,.0f}, max {max(rates):,.0f})")
+          f"{med:,.0f} boxes/s (min {min(rates):,.0f}, max {max(rates):,.0f}); CPU time: "
+          f"{statistics.median(cpu_rates):,.0f} boxes/s")
     print(f"valid {ok.mean():.4f}, max |x error| {err:.2e} ft")
     print(f"ratio to the whole instrument's {INSTRUMENT_DET_PER_S:,.0f} detections/s: "
-          f"{med / INSTRUMENT_DET_PER_S:.1f}x; target 500,000 boxes/s")
+          f"{med / INSTRUMENT_DET_PER_S:.1f}x; target 2,000,000 boxes/s")
     if not args.no_frames:
         frames_of(cal, camera, corners, args.per_frame, args.runs)
     closest_points(cal, args.points, args.runs)
@@ -107,13 +113,16 @@ def closest_points(cal: Calibration, n: int, runs: int) -> None:
                                  ("kink x 25,800-26,900", (25_800.0, 26_900.0), 120.0)):
         pos, _, normal = curve.frame(rng.uniform(x0, x1, n))
         pts = pos + rng.uniform(-off, off, n)[:, None] * normal
-        times = []
-        for _ in range(runs):
-            t = time.perf_counter()
-            cp = curve.closest(pts)
-            times.append(time.perf_counter() - t)
-        print(f"closest point, {label}, |y| <= {off:.0f} ft, {n:,} points, median of {runs}: "
-              f"{n / statistics.median(times):,.0f} points/s; valid {(cp.reason == 0).mean():.4f}")
+        for name, search in (("closest", curve.closest),
+                             ("closest_frames", lambda q: curve.closest_frames(q).closest)):
+            times = []
+            for _ in range(runs):
+                t = time.perf_counter()
+                cp = search(pts)
+                times.append(time.perf_counter() - t)
+            print(f"{name}, {label}, |y| <= {off:.0f} ft, {n:,} points, median of {runs}: "
+                  f"{n / statistics.median(times):,.0f} points/s; "
+                  f"valid {(cp.reason == 0).mean():.4f}")
 
 
 if __name__ == "__main__":

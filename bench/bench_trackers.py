@@ -3,9 +3,11 @@
 Synthetic roadway detections: ``--vehicles`` per direction on 4 lanes (the issue's dense
 case: >= 500 in view per direction), 60-mph traffic with speed noise, seen by overlapping
 cameras (each vehicle detected 1.5 times on average), 1 ft position noise, 5 % misses and
-random confidences.  Prints detections/s per tracker, median of ``--runs``, and the ratio to
-the whole I-24 instrument's rate (123,768,540 detections per hour = 34,380/s).
-Target (issue 5): >= 100,000 det/s for ByteTrack.
+random confidences; the Oracle takes the vehicles' true states.  Prints detections/s per
+tracker, median of ``--runs``, by the wall clock and by the process's CPU time (the same on
+an idle core; on a shared one the CPU time leaves out the other processes' turns), and the
+ratio to the whole I-24 instrument's rate (123,768,540 detections per hour = 34,380/s).
+Target (issue 15): >= 343,800 det/s (10x the instrument) on one core; issue 5: 100,000.
 
 ``--reference`` also times the reference ByteTrack (ifzhang/ByteTrack as packaged on PyPI,
 ``bytetracker`` 0.3.2, on the footprints as axis-aligned x1 y1 x2 y2 boxes in ft; not a
@@ -24,14 +26,17 @@ import time
 
 import numpy as np
 
-from i24_msgs_py.arrays import RoadwayBoxesArray
+from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
 from i24_track.trackers import make_tracker
 
 INSTRUMENT = 123_768_540 / 3600
 STEP_NS = 100_000_000
 
 
-def scene(vehicles: int, steps: int, seed: int = 0) -> list[RoadwayBoxesArray]:
+def scene_with_truth(vehicles: int, steps: int, seed: int = 0
+                     ) -> tuple[list[RoadwayBoxesArray], list[TracksArray]]:
+    """Per step: the detections (noisy, duplicated, 5 % missed) and the vehicles' true
+    states (the Oracle's identities)."""
     rng = np.random.default_rng(seed)
     n = 2 * vehicles
     direction = np.repeat([1, -1], vehicles)
@@ -41,7 +46,7 @@ def scene(vehicles: int, steps: int, seed: int = 0) -> list[RoadwayBoxesArray]:
     speed = rng.normal(88.0, 8.0, n)                # 60 mph
     y = direction * (18.0 + 12.0 * lane)
     length = rng.choice([15.0, 18.0, 20.0, 70.0], n, p=[0.5, 0.2, 0.2, 0.1])
-    frames = []
+    frames, truth = [], []
     for k in range(steps):
         x = (x0 + direction * speed * k * 0.1) % road_ft
         copies = np.concatenate([np.arange(n), np.flatnonzero(rng.random(n) < 0.5)])
@@ -53,7 +58,12 @@ def scene(vehicles: int, steps: int, seed: int = 0) -> list[RoadwayBoxesArray]:
             width=np.full(m, 6.5), height=np.full(m, 5.5), direction=direction[copies],
             classes=np.zeros(m), confidences=rng.uniform(0.2, 1.0, m),
             camera_ids=np.full(m, "C", dtype=object)))
-    return frames
+        truth.append(TracksArray(
+            stamp_ns=k * STEP_NS, ids=np.arange(n), x=x, y=y, length=length,
+            width=np.full(n, 6.5), height=np.full(n, 5.5), speed=direction * speed,
+            direction=direction, classes=np.zeros(n), confidences=np.ones(n),
+            status=np.ones(n)))
+    return frames, truth
 
 
 def main() -> None:
@@ -62,26 +72,30 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--trackers", nargs="+",
-                        default=["bytetrack_l2", "bytetrack_iou", "sort", "kiou", "iout"])
+                        default=["bytetrack_l2", "bytetrack_iou", "sort", "kiou", "iout",
+                                 "oracle"])
     parser.add_argument("--reference", action="store_true",
                         help="also time the reference ByteTrack (bytetracker 0.3.2)")
     args = parser.parse_args()
-    frames = scene(args.vehicles, args.steps)
+    frames, truth = scene_with_truth(args.vehicles, args.steps)
     rates_by_name = {}
     n_det = sum(len(f) for f in frames)
     print(f"{args.vehicles} vehicles per direction, {n_det / len(frames):.0f} detections per "
           f"step, {args.steps} steps; median of {args.runs} runs")
     for name in args.trackers:
-        rates = []
+        rates, cpu_rates = [], []
         for _ in range(args.runs):
-            tracker = make_tracker(name)
-            t0 = time.perf_counter()
+            tracker = make_tracker(name, truth=truth)
+            t0, c0 = time.perf_counter(), time.process_time()
             for f in frames:
                 tracker.update(f)
+            cpu_rates.append(n_det / max(time.process_time() - c0, 1e-9))
             rates.append(n_det / (time.perf_counter() - t0))
         med = rates_by_name[name] = statistics.median(rates)
-        print(f"  {name:<14} {med:>10,.0f} det/s  ({med / INSTRUMENT:.1f}x the instrument)")
-    print("target: >= 100,000 det/s for ByteTrack")
+        cpu = statistics.median(cpu_rates)
+        print(f"  {name:<14} {med:>10,.0f} det/s  ({med / INSTRUMENT:.1f}x the instrument); "
+              f"CPU time {cpu:>10,.0f} det/s ({cpu / INSTRUMENT:.1f}x)")
+    print(f"target: >= {10 * INSTRUMENT:,.0f} det/s (10x the instrument) on one core")
     if args.reference:
         ref = reference_rate(frames, args.runs)
         if ref is not None:

@@ -17,6 +17,7 @@ traffic:
   demand_veh_h: 6000.0
   warmup_s: 300.0
   action_step_s: 0.5
+  sumo_step_s: 0.5               # SUMO every 0.5 s, the truth interpolated to 10 Hz
   # the morning peak: shares of demand_veh_h from each start (s of the recording)
   demand_profile: {-300: 0.7, 0: 0.8, 600: 0.95, 1200: 1.1, 2100: 1.0, 3000: 0.85}
   bottleneck_x_ft: 18500.0        # SUMO distance: EB at x = 18,500 ft, WB at x ~ 4,000 ft

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from i24_calib.homography import apply_homography, in_front, project_to_image
+from i24_calib.homography import project_to_image
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 
@@ -31,6 +31,7 @@ __all__ = [
     "TOP",
     "RoadwayBoxSet",
     "StateBoxes",
+    "image_to_roadway_boxes",
     "image_to_state_boxes",
     "roadway_to_state_corners",
     "state_corners_to_image",
@@ -39,6 +40,7 @@ __all__ = [
 
 BOTTOM = np.array([0, 1, 2, 3])  # fbr fbl bbr bbl
 TOP = np.array([4, 5, 6, 7])     # ftr ftl btr btl (each above the matching bottom corner)
+_BOTTOM, _TOP = slice(0, 4), slice(4, 8)   # the same, as views
 _GAUSS_NEWTON_STEPS = 2
 _MIN_FOOTPRINT_FT2 = 1.0
 
@@ -90,31 +92,86 @@ class RoadwayBoxSet:
             object.__setattr__(self, "height_from_class", np.zeros(len(self.x), bool))
 
 
-def _fit_height(p: np.ndarray, footprint: np.ndarray, tops: np.ndarray) -> np.ndarray:
-    """Height (N,) whose raised footprint best reprojects onto the top corners (N, 4, 2)."""
-    x, y = footprint[..., 0], footprint[..., 1]
-    ground = [p[r, 0] * x + p[r, 1] * y + p[r, 3] for r in range(3)]  # each (N, 4)
-    up = p[:, 2]
-    ox, oy = tops[..., 0], tops[..., 1]
+def _fit_height(p: np.ndarray, x: np.ndarray, y: np.ndarray, ox: np.ndarray, oy: np.ndarray,
+                ground_w: np.ndarray) -> np.ndarray:
+    """Height (N,) whose raised footprint (x, y: (4, N) ft) best reprojects onto the top
+    corners (ox, oy: (4, N) px); ``ground_w`` (4, N) is the footprint's third image row.
+
+    The raised corner's image residual is (e + h f) / w with w = g_w + h u_w, its
+    derivative in h k / w^2 with k = u g_w - g u_w, independent of h; so each Gauss-Newton
+    step needs only w and the per-corner sums e.k, f.k and |k|^2 (k = f g_w - u_w e).
+    """
+    g_x, g_y = p[0, 0] * x + p[0, 1] * y + p[0, 3], p[1, 0] * x + p[1, 1] * y + p[1, 3]
+    u_x, u_y, u_w = p[0, 2], p[1, 2], p[2, 2]
     # Algebraic: (g_x + h u_x) - o_x (g_w + h u_w) = 0 for x and y, least squares in h.
-    ex, ey = ground[0] - ox * ground[2], ground[1] - oy * ground[2]
-    fx, fy = up[0] - ox * up[2], up[1] - oy * up[2]
-    h = -(ex * fx + ey * fy).sum(axis=1) / (fx * fx + fy * fy).sum(axis=1)
+    ex, ey = g_x - ox * ground_w, g_y - oy * ground_w
+    fx, fy = u_x - ox * u_w, u_y - oy * u_w
+    ef, ff = ex * fx + ey * fy, fx * fx + fy * fy
+    h = -ef.sum(axis=0) / ff.sum(axis=0)
+    ek = ground_w * ef - u_w * (ex * ex + ey * ey)      # e . k
+    fk = ground_w * ff - u_w * ef                       # f . k
+    kk = ground_w * fk - u_w * ek                       # |k|^2
     for _ in range(_GAUSS_NEWTON_STEPS):  # geometric error
-        w = ground[2] + h[:, None] * up[2]
-        px = (ground[0] + h[:, None] * up[0]) / w
-        py = (ground[1] + h[:, None] * up[1]) / w
-        jx, jy = (up[0] - px * up[2]) / w, (up[1] - py * up[2]) / w
-        h = h - ((px - ox) * jx + (py - oy) * jy).sum(axis=1) / (jx * jx + jy * jy).sum(axis=1)
+        r = 1.0 / (ground_w + h * u_w)
+        r2 = r * r
+        h = h - ((ek + h * fk) * (r2 * r)).sum(axis=0) / (kk * (r2 * r2)).sum(axis=0)
     return h
 
 
-def _polygon_area(quad: np.ndarray) -> np.ndarray:
-    """Area (N,) of the quadrilateral fbr, fbl, bbl, bbr (ft^2), by the shoelace formula."""
-    x, y = quad[..., 0], quad[..., 1]
+def _polygon_area(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Area (N,) of the quadrilaterals fbr, fbl, bbl, bbr (x, y: (4, N) ft; ft^2), by the
+    shoelace formula."""
     # ring order 0 -> 1 -> 3 -> 2: diagonals (0, 3) and (1, 2)
-    return 0.5 * np.abs((x[:, 0] - x[:, 3]) * (y[:, 1] - y[:, 2])
-                        - (x[:, 1] - x[:, 2]) * (y[:, 0] - y[:, 3]))
+    return 0.5 * np.abs((x[0] - x[3]) * (y[1] - y[2]) - (x[1] - x[2]) * (y[0] - y[3]))
+
+
+@dataclass(frozen=True)
+class _Plane:
+    """Boxes on the road plane as columns: footprint corners x, y (4, N) ft (fbr, fbl, bbr,
+    bbl; NaN for bad boxes), height (N,) ft, reason (N,) and height_from_class (N,)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    height: np.ndarray
+    reason: np.ndarray
+    height_from_class: np.ndarray
+
+    def state_boxes(self) -> StateBoxes:
+        return StateBoxes(np.stack([self.x.T, self.y.T], axis=-1), self.height, self.reason,
+                          self.height_from_class)
+
+
+def _image_to_plane(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
+                    class_height: np.ndarray | None) -> _Plane:
+    """:func:`image_to_state_boxes` on columns (each op on contiguous (4, N) rows)."""
+    c = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
+    cols = np.ascontiguousarray(c.reshape(-1, 16).T)       # (16, N): x0 y0 x1 y1 ...
+    finite = np.isfinite(cols).all(axis=0)
+    if not finite.all():
+        cols = np.where(finite, cols, 0.0)
+    u, v = cols[0::2], cols[1::2]                           # (8, N) views
+    ub, vb = u[_BOTTOM], v[_BOTTOM]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = h[2, 0] * ub + h[2, 1] * vb + h[2, 2]
+        x = (h[0, 0] * ub + h[0, 1] * vb + h[0, 2]) / w
+        y = (h[1, 0] * ub + h[1, 1] * vb + h[1, 2]) / w
+        depth = p[2, 0] * x + p[2, 1] * y + p[2, 3]        # third image row of the footprint
+        height = _fit_height(p, x, y, u[_TOP], v[_TOP], depth)
+    from_class = np.zeros(len(height), dtype=bool)
+    if class_height is not None:
+        from_class = np.isfinite(height) & ~(height > 0)
+        height = np.where(from_class, np.asarray(class_height, dtype=np.float64), height)
+    reason = np.zeros(len(height), dtype=np.uint8)
+    reason[~(_polygon_area(x, y) > _MIN_FOOTPRINT_FT2) | ~np.isfinite(height)] = \
+        Invalid.DEGENERATE
+    front = np.sign(np.linalg.det(p[:, :3])) * depth > 0    # homography.in_front at z = 0
+    reason[~front.all(axis=0)] = Invalid.ABOVE_HORIZON
+    reason[~finite] = Invalid.NONFINITE
+    bad = reason != 0
+    if bad.any():
+        x, y = np.where(bad, np.nan, x), np.where(bad, np.nan, y)
+        height = np.where(bad, np.nan, height)
+    return _Plane(x, y, height, reason, from_class & ~bad)
 
 
 def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
@@ -125,58 +182,56 @@ def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
         class_height: (N,) ft, each box's class height, used where the fitted height is
             <= 0 (None: such boxes are DEGENERATE).
     """
-    c = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
-    finite = np.isfinite(c).all(axis=(1, 2))
-    if not finite.all():
-        c = np.where(finite[:, None, None], c, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        footprint, _ = apply_homography(h, c[:, BOTTOM])
-        height = _fit_height(p, footprint, c[:, TOP])
-    from_class = np.zeros(len(c), dtype=bool)
-    if class_height is not None:
-        from_class = np.isfinite(height) & ~(height > 0)
-        height = np.where(from_class, np.asarray(class_height, dtype=np.float64), height)
-    reason = np.zeros(len(c), dtype=np.uint8)
-    area = _polygon_area(footprint)
-    reason[~(area > _MIN_FOOTPRINT_FT2) | ~np.isfinite(height)] = Invalid.DEGENERATE
-    front = in_front(p, np.concatenate([footprint, np.zeros((*footprint.shape[:2], 1))], -1))
-    reason[~front.all(axis=1)] = Invalid.ABOVE_HORIZON
-    reason[~finite] = Invalid.NONFINITE
-    bad = reason != 0
-    footprint = np.where(bad[:, None, None], np.nan, footprint)
-    return StateBoxes(footprint=footprint, height=np.where(bad, np.nan, height), reason=reason,
-                      height_from_class=from_class & ~bad)
+    return _image_to_plane(corners, h, p, class_height).state_boxes()
 
 
-def state_to_roadway_boxes(boxes: StateBoxes, system: RoadwaySystem) -> RoadwayBoxSet:
-    """Footprints + heights -> roadway boxes (eq. 7-13)."""
-    fp = boxes.footprint
-    n = len(fp)
-    centres = np.concatenate([0.5 * (fp[:, 2] + fp[:, 3]), 0.5 * (fp[:, 0] + fp[:, 1])])
-    rp = system.state_to_roadway(centres)
+def _plane_to_roadway(plane: _Plane, system: RoadwaySystem) -> RoadwayBoxSet:
+    """:func:`state_to_roadway_boxes` on columns, the feet's frames from one search."""
+    fx, fy = plane.x, plane.y
+    n = fx.shape[1]
+    # back-bottom-centres (bbr, bbl), then front-bottom-centres (fbr, fbl)
+    cx = np.concatenate([0.5 * (fx[2] + fx[3]), 0.5 * (fx[0] + fx[1])])
+    cy = np.concatenate([0.5 * (fy[2] + fy[3]), 0.5 * (fy[0] + fy[1])])
+    rp, normal, arc = system.state_to_roadway_frames((cx, cy))
     xb, xf, yb, yf = rp.x[:n], rp.x[n:], rp.y[:n], rp.y[n:]
     direction = system.direction_of(0.5 * (yb + yf))
     # Flip front and back where the corners' labelling disagrees with the side of the road.
     forward = (xf - xb) * direction >= 0
     x = np.where(forward, xb, xf)
-    arc = system.curve.arc_length_at(np.concatenate([xb, xf]))
     length = np.abs(arc[n:] - arc[:n])
-    _, _, normal = system.curve.frame(np.concatenate([xb, xf]))
-    left_minus_right = np.concatenate([fp[:, 3] - fp[:, 2], fp[:, 1] - fp[:, 0]])
-    sep = np.abs(np.einsum("ij,ij->i", left_minus_right, normal))
+    # left minus right corner, at the back (bbl - bbr) and the front (fbl - fbr)
+    sep = np.abs(np.concatenate([fx[3] - fx[2], fx[1] - fx[0]]) * normal[:, 0]
+                 + np.concatenate([fy[3] - fy[2], fy[1] - fy[0]]) * normal[:, 1])
     width = 0.5 * (sep[:n] + sep[n:])
     reason = np.maximum(rp.reason[:n], rp.reason[n:])
     reason = np.where((reason == 0) & system.curve.ill_conditioned_between(xb, xf),
                       np.uint8(Invalid.ILL_CONDITIONED), reason)
-    reason = np.where(boxes.reason != 0, boxes.reason, reason)
-    degenerate = (reason == 0) & ~((length > 0) & (width > 0) & (boxes.height > 0))
+    reason = np.where(plane.reason != 0, plane.reason, reason)
+    degenerate = (reason == 0) & ~((length > 0) & (width > 0) & (plane.height > 0))
     reason = np.where(degenerate, np.uint8(Invalid.DEGENERATE), reason).astype(np.uint8)
     bad = reason != 0
-    x, y, length, width, height = (np.where(bad, np.nan, a) for a in
-                                   (x, 0.5 * (yb + yf), length, width, boxes.height))
-    return RoadwayBoxSet(x=x, y=y, length=length, width=width, height=height,
-                         direction=direction, reason=reason,
-                         height_from_class=boxes.height_from_class & ~bad)
+    y = 0.5 * (yb + yf)
+    if bad.any():
+        x, y, length, width = (np.where(bad, np.nan, a) for a in (x, y, length, width))
+    return RoadwayBoxSet(x=x, y=y, length=length, width=width,
+                         height=np.where(bad, np.nan, plane.height), direction=direction,
+                         reason=reason, height_from_class=plane.height_from_class & ~bad)
+
+
+def state_to_roadway_boxes(boxes: StateBoxes, system: RoadwaySystem) -> RoadwayBoxSet:
+    """Footprints + heights -> roadway boxes (eq. 7-13)."""
+    fp = np.asarray(boxes.footprint, dtype=np.float64)
+    plane = _Plane(fp[..., 0].T, fp[..., 1].T, boxes.height, boxes.reason,
+                   boxes.height_from_class)
+    return _plane_to_roadway(plane, system)
+
+
+def image_to_roadway_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
+                           system: RoadwaySystem, class_height: np.ndarray | None = None
+                           ) -> RoadwayBoxSet:
+    """Image boxes (N, 8, 2) px -> roadway boxes: :func:`image_to_state_boxes` then
+    :func:`state_to_roadway_boxes`, on columns with no footprint array in between."""
+    return _plane_to_roadway(_image_to_plane(corners, h, p, class_height), system)
 
 
 def roadway_to_state_corners(x: np.ndarray, y: np.ndarray, length: np.ndarray,

@@ -32,10 +32,9 @@ import numpy as np
 
 from i24_calib.boxes import (
     RoadwayBoxSet,
-    image_to_state_boxes,
+    image_to_roadway_boxes,
     roadway_to_state_corners,
     state_corners_to_image,
-    state_to_roadway_boxes,
 )
 from i24_calib.curve import MedianCurve
 from i24_calib.roadway import RoadwaySystem
@@ -190,8 +189,7 @@ class Calibration:
             raise I24Error(f"classes: {len(heights)} class ids for {len(corners)} boxes")
         blocks = max(1, -(-len(corners) // _CHUNK))
         height_parts = [None] * blocks if heights is None else np.array_split(heights, blocks)
-        parts = [state_to_roadway_boxes(image_to_state_boxes(chunk, side.h, side.p, hc),
-                                        self.roadway)
+        parts = [image_to_roadway_boxes(chunk, side.h, side.p, self.roadway, hc)
                  for chunk, hc in zip(np.array_split(corners, blocks), height_parts,
                                       strict=True)]
         return parts[0] if len(parts) == 1 else RoadwayBoxSet(

@@ -11,6 +11,9 @@ minimizer of |F(u) - p|, found in two stages, both vectorized over points:
 2. global: every other point goes through an exhaustive pruned search
    (:mod:`i24_calib.closest_global`), which returns the global closest point or flags a tie.
 
+:meth:`MedianCurve.closest_frames` (:mod:`i24_calib.feet`) is the same search for bulk
+conversions, with each foot's frame and arc length from one evaluation.
+
 Roadway x is the curve parameter; where the parameter is not arc length (dS/du != 1),
 :meth:`MedianCurve.arc_length_at` gives the arc length S(u) that lengths are measured in.
 """
@@ -32,14 +35,11 @@ from i24_calib.conditioning import (
     CurveConditioning,
     analyse_curve,
 )
+from i24_calib.feet import CERT_MARGIN_FT, NEWTON_STEPS, BulkFeet, FootFrames
 from i24_calib.validity import Invalid
 
-__all__ = ["ClosestPoints", "MedianCurve"]
+__all__ = ["ClosestPoints", "FootFrames", "MedianCurve"]
 
-_NEWTON_STEPS = 6
-#: Newton's foot is within ``tol`` of the critical point: keep this much inside the
-#: certified radius (ft).
-_CERT_MARGIN_FT = 0.01
 _ARC_NEWTON_STEPS = 4
 
 
@@ -63,7 +63,7 @@ class ClosestPoints:
 
 
 @dataclass(frozen=True, eq=False)
-class MedianCurve:
+class MedianCurve(BulkFeet):
     """Cubic Hermite curve through samples ``points[k] = F(u0 + k * ds)``.
 
     Attributes:
@@ -132,14 +132,15 @@ class MedianCurve:
     def _segment(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Segment index (clipped to the curve) and local t of u (N,)."""
         s = (u - self.u0) * (1.0 / self.ds)
-        i = np.floor(np.where(np.isfinite(s), s, 0.0)).astype(np.int64)  # NaN u: NaN out
+        finite = np.isfinite(s)                      # NaN u: NaN out
+        i = np.floor(s if finite.all() else np.where(finite, s, 0.0)).astype(np.int64)
         np.minimum(np.maximum(i, 0, out=i), len(self.points) - 2, out=i)
         return i, s - i
 
     def _eval_xy(self, u: np.ndarray, order: int) -> list[np.ndarray]:
         """[x, y, x', y', x'', y''] (up to ``order``) at u (N,), as 1-D arrays."""
         i, t = self._segment(u)
-        coef = self._coef[:, i]   # (8, N): one gather for every coefficient
+        coef = np.take(self._coef, i, axis=1)   # (8, N): one gather for every coefficient
         out = []
         for axis in (0, 1):
             a, b, c, d = coef[4 * axis:4 * axis + 4]
@@ -246,12 +247,15 @@ class MedianCurve:
         return np.where(inside, grid[ij[:, 0], ij[:, 1]], np.nan)
 
     def _newton(self, p: np.ndarray, active: np.ndarray, u: np.ndarray,
-                tol: float) -> np.ndarray:
+                tol: float, du: np.ndarray | None = None,
+                steps: int = NEWTON_STEPS) -> np.ndarray:
         """Newton steps on ``(F(u) - p) . F'(u) = 0`` for the ``active`` rows (u updated in
-        place); returns the last step |du| per row (0 for inactive rows)."""
+        place); returns the last step |du| per row (0, or ``du``'s, for inactive rows)."""
         px, py = p[:, 0], p[:, 1]
-        du = np.zeros(len(p))
-        for _ in range(_NEWTON_STEPS):
+        du = np.zeros(len(p)) if du is None else du
+        for _ in range(steps):
+            if active.size == 0:
+                break
             ua = u[active]
             x, y, dx, dy, ddx, ddy = self._eval_xy(ua, 2)
             rx, ry = x - px[active], y - py[active]
@@ -262,8 +266,6 @@ class MedianCurve:
             du[active] = new - ua
             u[active] = new
             active = active[np.abs(du[active]) >= tol]
-            if active.size == 0:
-                break
         return du
 
     def _foot(self, p: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -297,7 +299,7 @@ class MedianCurve:
         cross, radius, dist = self._foot(p, u)
         seg, _ = self._segment(u)
         certified = ((np.abs(du) < tol) & (u > self.u_min) & (u < self.u_max)
-                     & (dist + _CERT_MARGIN_FT < self.conditioning.certified[seg]))
+                     & (dist + CERT_MARGIN_FT < self.conditioning.certified[seg]))
         redo = np.flatnonzero(finite & ~far & ~certified)
         flags = np.zeros((3, len(p)), dtype=bool)   # ambiguous, unresolved, searched
         if redo.size:
@@ -330,16 +332,18 @@ class MedianCurve:
                 finite: np.ndarray, far: np.ndarray, flags: np.ndarray) -> ClosestPoints:
         ambiguous, unresolved, searched = flags
         reason = np.zeros(len(u), dtype=np.uint8)
+        size = np.abs(cross)
         conditions = [
             (~finite, Invalid.NONFINITE),
-            (far | (np.abs(cross) > self.max_offset), Invalid.TOO_FAR),
+            (far | (size > self.max_offset), Invalid.TOO_FAR),
             ((u <= self.u_min) | (u >= self.u_max), Invalid.BEYOND_END),
             (unresolved, Invalid.NO_CONVERGENCE),
             (ambiguous, Invalid.AMBIGUOUS),
             (self.ill_conditioned_at(u), Invalid.ILL_CONDITIONED),
-            (np.abs(cross) >= radius, Invalid.BEYOND_CURVATURE),
+            (size >= radius, Invalid.BEYOND_CURVATURE),
         ]
         for cond, code in reversed(conditions):
-            reason[cond] = code
+            if cond.any():
+                reason[cond] = code
         return ClosestPoints(u=np.where(finite, u, np.nan), cross=np.where(finite, cross, np.nan),
                              radius=radius, reason=reason, global_search=searched)

@@ -62,6 +62,18 @@ class RoadwaySystem:
             y = self.yellow.to_corrected(closest.u, y)
         return RoadwayPoints(x=closest.u, y=y, reason=closest.reason)
 
+    def state_to_roadway_frames(self, points: np.ndarray | tuple[np.ndarray, np.ndarray]
+                                ) -> tuple[RoadwayPoints, np.ndarray, np.ndarray]:
+        """:meth:`state_to_roadway` with each foot's unit left normal (N, 2) and arc length
+        S(x) (N,) ft (:meth:`MedianCurve.closest_frames`, the bulk path); ``points``
+        (N, 2) or its columns (x, y)."""
+        feet = self.curve.closest_frames(points)
+        closest = feet.closest
+        y = self.eb_side * closest.cross
+        if self.yellow is not None:
+            y = self.yellow.to_corrected(closest.u, y)
+        return RoadwayPoints(x=closest.u, y=y, reason=closest.reason), feet.normal, feet.arc
+
     def roadway_to_state(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Roadway (x, y) ft of shape (N,) -> state plane (N, 2) ft and reasons (N,).
 

@@ -131,6 +131,20 @@ class _Columns:
             kwargs[spec.name] = kwargs[spec.name][mask]
         return type(self)(**kwargs)
 
+    @classmethod
+    def trusted(cls, **values: Any) -> Any:
+        """Internal hot paths only (e.g. a tracker's per-step selections): a container
+        built WITHOUT validation from every field's value, each column already an array of
+        its spec's dtype and item shape, all of one length, and owned by the new container
+        (fresh, not held by any caller: it is made read-only here)."""
+        obj = object.__new__(cls)
+        for f in fields(cls):  # type: ignore[arg-type]
+            value = values[f.name]
+            if isinstance(value, np.ndarray) and value.flags.writeable:
+                value.setflags(write=False)
+            object.__setattr__(obj, f.name, value)
+        return obj
+
 
 _F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
 _U8, _I8, _U64 = np.dtype(np.uint8), np.dtype(np.int8), np.dtype(np.uint64)

@@ -157,6 +157,15 @@ class BagWriter:
         self.close()
 
 
+#: libyaml's loader where PyYAML has it (a 300-topic metadata.yaml: 0.3 s in pure Python)
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def _load_metadata(meta: Path) -> dict[str, Any]:
+    """The ``rosbag2_bagfile_information`` mapping of a ``metadata.yaml``."""
+    return yaml.load(meta.read_text(), Loader=_YAML_LOADER)["rosbag2_bagfile_information"]
+
+
 def _mcap_files(path: Path) -> list[Path]:
     if not path.exists():
         raise BagError(path, "no such file or folder")
@@ -165,7 +174,7 @@ def _mcap_files(path: Path) -> list[Path]:
     meta = path / "metadata.yaml"
     if meta.is_file():
         try:
-            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            info = _load_metadata(meta)
             names = info["relative_file_paths"]
         except (yaml.YAMLError, KeyError, TypeError) as exc:
             raise BagError(meta, f"not a rosbag2 metadata file ({exc})") from None
@@ -249,8 +258,17 @@ class BagReader:
         meta = self.path / "metadata.yaml"
         if not meta.is_file():
             return []
-        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        info = _load_metadata(meta)
         return info.get("topics_with_message_count") or []
+
+    def time_range(self) -> tuple[int, int] | None:
+        """(first, last) log time ns from ``metadata.yaml`` (None where there is none)."""
+        meta = self.path / "metadata.yaml"
+        if not meta.is_file():
+            return None
+        info = _load_metadata(meta)
+        start = int(info["starting_time"]["nanoseconds_since_epoch"])
+        return start, start + int(info["duration"]["nanoseconds"])
 
     def message_counts(self) -> dict[str, int]:
         """``{topic: messages}`` from ``metadata.yaml`` (empty where there is none)."""

@@ -17,11 +17,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
+from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray, TracksArray
 from i24_msgs_py.errors import FieldError
 
-__all__ = ["decode_image_boxes", "encode_image_boxes_columns", "encode_roadway_boxes",
-           "encode_roadway_columns", "image_boxes_columns"]
+__all__ = ["decode_image_boxes", "decode_tracks", "encode_image_boxes_columns",
+           "encode_roadway_boxes", "encode_roadway_columns", "image_boxes_columns"]
 
 _NS = 1_000_000_000
 _PAD = tuple(b"\x00" * k for k in range(8))
@@ -136,6 +136,46 @@ def image_boxes_columns(data: bytes | memoryview
         raise FieldError("ImageBoxes", f"{n_corner} corner values, {n} classes and {n_conf} "
                          "confidences disagree")
     return sec * _NS + nanosec, camera_id, corners.reshape(n, 8, 2), classes, confidences
+
+
+_TRACKS_ARRAYS = (("ids", "<u8"), ("x", "<f8"), ("y", "<f4"), ("length", "<f4"),
+                  ("width", "<f4"), ("height", "<f4"), ("speed", "<f4"), ("direction", "i1"),
+                  ("classes", "u1"), ("confidences", "<f4"), ("status", "u1"))
+
+
+def decode_tracks(data: bytes | memoryview) -> TracksArray:
+    """``i24_msgs/msg/Tracks`` little-endian CDR bytes as a :class:`TracksArray` (one
+    read-only ``frombuffer`` view per field, no copy): for readers of hours of frames.
+
+    Raises:
+        FieldError: not a well-formed little-endian Tracks (names the field).
+    """
+    buf = memoryview(data)
+    if len(buf) < 16 or bytes(buf[:2]) != b"\x00\x01":
+        raise FieldError("Tracks", "not little-endian CDR (bad encapsulation header)")
+    columns = {}
+    try:
+        sec, nanosec, n_frame = struct.unpack_from("<iII", buf, 4)
+        pos = 16 + n_frame
+        for name, dtype in _TRACKS_ARRAYS:
+            pos += -(pos - 4) % 4
+            (n,) = struct.unpack_from("<I", buf, pos)
+            pos += 4
+            item = np.dtype(dtype).itemsize
+            if n and item > 4:
+                pos += -(pos - 4) % item
+            if pos + n * item > len(buf):
+                raise FieldError(f"Tracks.{name}", f"has {n} entries but the data is shorter")
+            columns[name] = np.frombuffer(buf, dtype, n, pos)
+            pos += n * item
+    except struct.error:
+        raise FieldError("Tracks", "truncated") from None
+    sizes = {len(v) for v in columns.values()}
+    if len(sizes) > 1:
+        raise FieldError("Tracks", f"its arrays differ in length ({sorted(sizes)})")
+    # every column is a read-only view of the message in its field's dtype: nothing left
+    # for the container's validation to check
+    return TracksArray.trusted(stamp_ns=sec * _NS + nanosec, **columns)
 
 
 def decode_image_boxes(data: bytes | memoryview) -> ImageBoxesArray:

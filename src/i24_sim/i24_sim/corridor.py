@@ -40,6 +40,7 @@ from i24_calib.roadway import RoadwaySystem
 from i24_msgs_py.arrays import Direction, HomographyRecord, HomographySource
 from i24_msgs_py.bag_split import SplitBagWriter
 from i24_msgs_py.cdr import encode_image_boxes_columns
+from i24_msgs_py.time_space import TimeSpaceRaster
 from i24_msgs_py.topics import (
     GPS_TOPIC,
     HOMOGRAPHY_TOPIC,
@@ -62,7 +63,7 @@ from i24_sim.site_setup import (
 )
 from i24_sim.traffic import DIRECTIONS, TrafficPart, TrafficStats, Trajectories, traffic_blocks
 
-__all__ = ["generate_corridor"]
+__all__ = ["INSTRUMENT_PER_CAMERA_HOUR", "generate_corridor"]
 
 _NS = 1_000_000_000
 _BLOCKS_IN_FLIGHT = 3
@@ -71,6 +72,8 @@ _CANDIDATE_MARGIN_FT = 150.0
 #: Camera groups per block and worker (smaller groups balance the pool better).
 _GROUPS_PER_WORKER = 2
 _IMAGE_BOXES = "i24_msgs/msg/ImageBoxes"
+#: The instrument's detection rate: 123,768,540 detections by 234 cameras in an hour (seed).
+INSTRUMENT_PER_CAMERA_HOUR = 123_768_540 / 234
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,7 @@ class _CameraBlock:
     detections: int
     truth_boxes: int
     cpu_s: float        # the worker's CPU time for this camera
+    per_frame: np.ndarray   # (F,) detections per frame
 
 
 def _x_span(cams: tuple[tuple[int, SimCamera], ...]) -> tuple[float, float]:
@@ -141,7 +145,8 @@ def _run_task(task: _BlockTask) -> list[_CameraBlock]:
                 view.visible.astype(np.float32), view.n_frames))
         boxes = _encode(task.stamps, cam.camera_id, dets)
         now = time.process_time()
-        out.append(_CameraBlock(ci, boxes, truth, len(dets), len(view), now - start))
+        out.append(_CameraBlock(ci, boxes, truth, len(dets), len(view), now - start,
+                                np.diff(dets.frame_bounds())))
         start = now
     return out
 
@@ -176,8 +181,9 @@ class _Writer:
     """Writes finished blocks frame by frame: truth, GPS, then every camera's boxes."""
 
     def __init__(self, writer: SplitBagWriter, cameras: list[SimCamera], gps: GpsLogger,
-                 image_truth: bool) -> None:
-        self.writer, self.cameras, self.gps = writer, cameras, gps
+                 image_truth: bool, raster: TimeSpaceRaster) -> None:
+        self.writer, self.cameras, self.gps, self.raster = writer, cameras, gps, raster
+        self.per_camera = np.zeros(len(cameras), np.int64)
         self.boxes_topics = [boxes_topic(c.camera_id) for c in cameras]
         self.truth_topics = [truth_boxes_topic(c.camera_id) for c in cameras]
         for topic in self.boxes_topics:
@@ -186,6 +192,7 @@ class _Writer:
             for topic in self.truth_topics:
                 writer.add_topic(topic, _IMAGE_BOXES)
         self.detections = self.truth_boxes = 0
+        self.span: list[int] = []          # first and last stamp with a detection
         self.cpu_s = self.write_s = 0.0
 
     def block(self, traj: Trajectories, stamps: np.ndarray, frame0: int,
@@ -205,6 +212,13 @@ class _Writer:
                 self.writer.write_raw(self.boxes_topics[part.index], stamp, part.boxes[f])
                 if part.truth is not None:
                     self.writer.write_raw(self.truth_topics[part.index], stamp, part.truth[f])
+        self.raster.add(stamps[traj.frame - frame0], traj.x, traj.direction, traj.speed)
+        busy = np.flatnonzero(np.sum([p.per_frame for p in parts], axis=0))
+        if len(busy):
+            self.span = [self.span[0] if self.span else int(stamps[busy[0]]),
+                         int(stamps[busy[-1]])]
+        for p in parts:
+            self.per_camera[p.index] += p.detections
         self.detections += sum(p.detections for p in parts)
         self.truth_boxes += sum(p.truth_boxes for p in parts)
         self.cpu_s += sum(p.cpu_s for p in parts)
@@ -238,7 +252,8 @@ def generate_corridor(scenario: Scenario, seed: int, out: Path,
             bag.write(HOMOGRAPHY_TOPIC, start_ns, HomographyRecord(
                 side.camera_id, Direction(side.direction), side.h, side.p, start_ns, 0,
                 HomographySource.REFERENCE, side.valid))
-        writer = _Writer(bag, cameras, gps, cfg.image_truth)
+        raster = TimeSpaceRaster(start_ns, scenario.duration_s, site.covered_x)
+        writer = _Writer(bag, cameras, gps, cfg.image_truth, raster)
         pending: deque[tuple[Trajectories, np.ndarray, int, list[Future]]] = deque()
         blocks = _merged_blocks(scenario, site, seed, block_frames, context)
         frame0, block = 0, 0
@@ -265,12 +280,13 @@ def generate_corridor(scenario: Scenario, seed: int, out: Path,
     seconds["detections_cpu"] = writer.cpu_s    # summed over the pool's workers
     seconds["writing"] = writer.write_s         # this process: truth, GPS, the bag
     reference.save(out / "calibration")
+    _figures(out / "figures", writer, scenario)
     np.savez_compressed(out / "truth.npz", instrumented=gps.instrumented,
                         camera_ids=np.array(site.camera_ids), fps=scenario.fps,
                         start_ns=start_ns, n_frames=scenario.n_frames)
     result = GenerationResult(out, scenario.n_frames, len(cameras), writer.detections,
                               writer.truth_boxes, stats, seconds)
-    write_manifest(out, scenario, seed, result, site)
+    write_manifest(out, scenario, seed, result, site, writer.span or None)
     return result
 
 
@@ -319,6 +335,35 @@ def _merged_blocks(scenario: Scenario, site: Site, seed: int, block_frames: int,
         for proc in procs:
             proc.kill()
             proc.join()
+
+
+def _figures(folder: Path, writer: _Writer, scenario: Scenario) -> None:
+    """``time_space_truth.png`` (every vehicle's speed over x and time, per direction: the
+    stop-and-go waves) and ``detections_per_camera.png``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir()
+    writer.raster.save_png(folder / "time_space_truth.png",
+                           f"{scenario.name}: truth speed", colour="value")
+    hours = scenario.duration_s / 3600.0
+    order = np.argsort([min(e[0] for e in c.extent.values()) for c in writer.cameras])
+    fig, ax = plt.subplots(figsize=(16, 4.5))
+    ax.bar(np.arange(len(order)), writer.per_camera[order] / hours, width=1.0)
+    ax.axhline(INSTRUMENT_PER_CAMERA_HOUR, color="k", ls="--",
+               label=f"I-24 MOTION: {INSTRUMENT_PER_CAMERA_HOUR:,.0f} per camera-hour")
+    ax.set_xticks(np.arange(len(order))[::6],
+                  [writer.cameras[i].camera_id for i in order[::6]], rotation=90,
+                  fontsize=7)
+    ax.set_ylabel("detections per hour")
+    ax.set_title(f"{scenario.name}: detections per camera (median "
+                 f"{np.median(writer.per_camera) / hours:,.0f} per camera-hour)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(folder / "detections_per_camera.png", dpi=110)
+    plt.close(fig)
 
 
 def _write_oldest(writer: _Writer, pending: deque, bar: tqdm) -> None:

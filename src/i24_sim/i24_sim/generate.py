@@ -92,6 +92,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     cams = list(site.cameras)
     true_p = np.zeros((len(cams), scenario.n_frames, 3, 4))
     counts = {"detections": 0, "truth": 0}
+    span: list[int] = []
     t0 = time.perf_counter()
     with BagWriter(out) as writer:
         for side in reference.sides.values():
@@ -109,11 +110,14 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
             corners_world, _ = roadway_to_state_corners(
                 traj.x[rows], traj.y[rows], traj.length[rows], traj.width[rows],
                 traj.height[rows], traj.direction[rows], site.roadway)
+            before = counts["detections"]
             for ci, cam in enumerate(cams):
                 camera = drift.camera(cam.camera_id, k / scenario.fps)
                 true_p[ci, k] = camera.p
                 _write_camera_frame(writer, scenario, cam, camera, (textures, roadsides),
                                     traj, rows, corners_world, stamp, seed, ci, k, counts)
+            if counts["detections"] > before:   # the scored time range's ends (App. 6.1)
+                span = [span[0] if span else stamp, stamp]
     seconds["frames"] = time.perf_counter() - t0
     reference.save(out / "calibration")
     state, _ = site.roadway.roadway_to_state(traj.x, traj.y)  # back-bottom-centre, ft
@@ -124,7 +128,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
                         true_p=true_p, fps=scenario.fps, start_ns=start_ns)
     result = GenerationResult(out, scenario.n_frames, len(cams), counts["detections"],
                               counts["truth"], stats, seconds)
-    write_manifest(out, scenario, seed, result, site)
+    write_manifest(out, scenario, seed, result, site, span or None)
     return result
 
 

@@ -121,6 +121,9 @@ class TrafficConfig:
     #: how often drivers decide (s; 0: every step): 0.5 s is a human reaction time and
     #: makes SUMO several times faster on a crowded corridor
     action_step_s: float = 0.0
+    #: SUMO's step (s; 0: one frame): a whole number of frames, the truth in between
+    #: interpolated linearly (0.5 s runs the corridor hour ~5 times faster)
+    sumo_step_s: float = 0.0
 
     def demand_segments(self) -> list[tuple[float, float]]:
         """``[(start_s, veh_h), ...]`` sorted by start (one segment when constant)."""
@@ -140,6 +143,7 @@ class TrafficConfig:
         _positive("traffic.warmup_s", self.warmup_s, strict=False)
         _positive("traffic.speed_limit_mph", self.speed_limit_mph)
         _positive("traffic.action_step_s", self.action_step_s, strict=False)
+        _positive("traffic.sumo_step_s", self.sumo_step_s, strict=False)
         _positive("traffic.bottleneck_speed_mph", self.bottleneck_speed_mph)
         _positive("traffic.bottleneck_duration_s", self.bottleneck_duration_s, strict=False)
         _positive("traffic.bottleneck_lanes_closed", self.bottleneck_lanes_closed, strict=False)

@@ -83,7 +83,9 @@ def truth_tracks(traj: Trajectories, rows: np.ndarray, stamp: int, x: np.ndarray
 
 
 def write_manifest(out: Path, scenario: Scenario, seed: int, result: GenerationResult,
-              site: Site) -> None:
+                   site: Site, detections_range_ns: list[int] | None = None) -> None:
+    """``manifest.json``: scenario, seed, versions, counts, cameras, the covered x range and
+    (where known) the first and last stamp with a detection (what i24-eval scores in)."""
     doc = {
         "scenario": dataclasses.asdict(scenario), "seed": seed,
         "versions": {p: version(p) for p in ("numpy", "opencv-python-headless", "eclipse-sumo",
@@ -100,4 +102,6 @@ def write_manifest(out: Path, scenario: Scenario, seed: int, result: GenerationR
         "covered_x_ft": site.covered_x,
         "seconds": result.seconds,
     }
+    if detections_range_ns:
+        doc["detections_range_ns"] = detections_range_ns
     (out / "manifest.json").write_text(json.dumps(doc, indent=1, default=str))

@@ -70,6 +70,10 @@ class Trajectories:
     def __len__(self) -> int:
         return len(self.frame)
 
+    def take(self, index: np.ndarray) -> Trajectories:
+        """The rows ``index`` (a mask or indices)."""
+        return Trajectories(*(getattr(self, f.name)[index] for f in dataclasses.fields(self)))
+
     def at_frame(self, k: int) -> np.ndarray:
         """Row indices of frame ``k`` (rows are sorted by frame)."""
         lo, hi = np.searchsorted(self.frame, [k, k + 1])
@@ -211,7 +215,10 @@ def traffic_blocks(scenario: Scenario, site: Site, seed: int, block_frames: int,
     length_ft = site.x_range[1] - site.x_range[0]
     neck = (cfg.bottleneck_x_ft, cfg.bottleneck_x_ft + _NECK_LENGTH_FT)
     split_m = (neck[0] / FT_PER_M, neck[1] / FT_PER_M)
-    step = 1.0 / scenario.fps
+    step, per_step = sumo_step(scenario)
+    if block_frames % per_step:
+        raise ScenarioError(f"output.block_s: {block_frames} frames is not a whole number of "
+                            f"SUMO steps ({per_step} frames each)")
     with tempfile.TemporaryDirectory(prefix="i24sim_") as tmp:
         folder = Path(tmp)
         net = _write_network(folder, length_ft / FT_PER_M, split_m, site.lanes,
@@ -273,9 +280,10 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
          progress: bool, part: TrafficPart) -> Iterator[Trajectories]:
     cfg = scenario.traffic
     rng = part.sizes_rng(seed)
-    step = 1.0 / scenario.fps
+    step, per_step = sumo_step(scenario)
     warm = int(round(cfg.warmup_s / step))
-    total = warm + scenario.n_frames
+    samples = (scenario.n_frames - 1) // per_step + 1 + int((scenario.n_frames - 1) % per_step > 0)
+    total = warm + samples
     neck_start = max(0, warm + int(round(cfg.bottleneck_start_s / step)))
     neck_end = neck_start + int(round(cfg.bottleneck_duration_s / step))
     free_speed = cfg.speed_limit_mph * MPH_TO_MPS
@@ -287,6 +295,7 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
             offset += libsumo.lane.getLength(f"{d}_{name}_0") * FT_PER_M
     centres = lane_centres(site.lanes, site.lane_width)
     recorder = _Recorder(tc, edge_offset_ft, part)
+    block_start = 0
     sizes: dict[int, tuple[float, float, float, int]] = {}
     rows: list[np.ndarray] = []
     collisions = teleports = 0
@@ -313,16 +322,53 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
             libsumo.vehicle.subscribe(vid, variables)
         if k < warm:
             continue
-        frame = k - warm
+        frame = (k - warm) * per_step
         results = libsumo.vehicle.getAllSubscriptionResults()
         if results:
             rows.append(recorder.rows(frame, results))
-        if (frame + 1) % block_frames == 0 or k == total - 1:
+        # a block is done once the sample at its end (the last frame without upsampling) is in
+        while block_start < scenario.n_frames and (
+                frame >= block_start + block_frames - (per_step == 1) or k == total - 1):
+            end = min(block_start + block_frames, scenario.n_frames)
             data = np.concatenate(rows) if rows else np.zeros((0, 7))
-            rows = []
-            yield _to_trajectories(data[np.isfinite(data[:, 2])], sizes, centres, site,
-                                   length_ft)
+            rows = [data[data[:, 0] >= end]]        # the next block starts from there
+            traj = _to_trajectories(data[np.isfinite(data[:, 2])], sizes, centres, site,
+                                    length_ft)
+            if per_step > 1:
+                traj = upsample(traj, per_step)
+            yield traj.take((traj.frame >= block_start) & (traj.frame < end))
+            block_start = end
     return TrafficStats(collisions, teleports, recorder.lane_changes, len(recorder.vids))
+
+
+def sumo_step(scenario: Scenario) -> tuple[float, int]:
+    """SUMO's step (s) and the frames per step (``traffic.sumo_step_s``; 0: one frame)."""
+    step = scenario.traffic.sumo_step_s or 1.0 / scenario.fps
+    per_step = int(round(step * scenario.fps))
+    if per_step < 1 or abs(per_step - step * scenario.fps) > 1e-9:
+        raise ScenarioError(f"traffic.sumo_step_s: {step:g} s is not a whole number of "
+                            f"frames at {scenario.fps:g} fps")
+    return step, per_step
+
+
+def upsample(traj: Trajectories, per_step: int) -> Trajectories:
+    """Rows at every frame from samples every ``per_step`` frames: x, y and speed linearly
+    interpolated between a vehicle's consecutive samples (a vehicle seen at one sample only,
+    or last seen at a block's end, keeps just its samples)."""
+    order = np.lexsort((traj.frame, traj.vid))
+    vid, frame = traj.vid[order], traj.frame[order]
+    pair = np.flatnonzero((vid[1:] == vid[:-1]) & (frame[1:] - frame[:-1] == per_step))
+    a, b = order[pair], order[pair + 1]
+    j = np.tile(np.arange(1, per_step), len(pair))
+    a, b = np.repeat(a, per_step - 1), np.repeat(b, per_step - 1)
+    w = j / per_step
+    new = {f.name: getattr(traj, f.name)[a] for f in dataclasses.fields(Trajectories)}
+    new["frame"] = traj.frame[a] + j
+    for name in ("x", "y", "speed"):
+        v = getattr(traj, name)
+        new[name] = v[a] + w * (v[b] - v[a])
+    both = Trajectories.concatenate([traj, Trajectories(**new)])
+    return both.take(np.lexsort((both.vid, both.frame)))
 
 
 def _set_bottleneck(libsumo, lanes: int, n_closed: int, speed: float,

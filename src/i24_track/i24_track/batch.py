@@ -10,23 +10,28 @@ that hold a small run in memory.
 
 from __future__ import annotations
 
+import itertools
+import shutil
 import time
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
 from i24_msgs_py.arrays import HomographyRecord, RoadwayBoxesArray
 from i24_msgs_py.bag import BagReader, BagWriter
+from i24_msgs_py.time_space import TimeSpaceRaster
 from i24_msgs_py.topics import ROADWAY_BOXES_TOPIC, TRACKS_TOPIC, boxes_topic
-from i24_track.frame_stream import FrameStream
+from i24_track.frame_stream import REJOIN_S, FrameStream
 from i24_track.projection import ProjectionStats, TimedCalibration
 from i24_track.step import Step, step_key
 from i24_track.stream_steps import REORDER_S, stream_image_steps
 from i24_track.trackers import KalmanTracker
+from i24_track.trackers.oracle import OracleTracker
 from i24_track.trajectories import Trajectory
 
 __all__ = ["TrackRun", "has_roadway_detections", "roadway_detection_steps", "roadway_steps",
@@ -139,17 +144,32 @@ class TrackRun:
 
 
 def track_to_bags(trackers: Mapping[str, KalmanTracker], steps: Iterable[Step],
-                  outs: Mapping[str, Path], progress: bool = False) -> dict[str, TrackRun]:
+                  outs: Mapping[str, Path], progress: bool = False,
+                  rasters: Mapping[str, TimeSpaceRaster] | None = None
+                  ) -> dict[str, TrackRun]:
     """Run every tracker over the same stream of steps (in lockstep: the steps are made
     once and held one at a time) and write each one's tracks to its bag in ``outs`` (one
-    ``TracksArray`` per step stamp, gaps interpolated), as they become final."""
+    ``TracksArray`` per step stamp, gaps interpolated), as they become final.
+
+    ``rasters``: time-space diagrams to fill on the way: ``"detections"`` with every
+    step's boxes, a tracker's name with its tracks' states (speed as the value)."""
+    rasters = rasters or {}
     runs = {name: TrackRun() for name in trackers}
-    streams = {name: FrameStream(t.log, t.config.min_length) for name, t in trackers.items()}
+    streams = {name: FrameStream(t.log, t.config.min_length,
+                                 rejoin_s=REJOIN_S if isinstance(t, OracleTracker) else 0.0)
+               for name, t in trackers.items()}   # only the Oracle gives an id back
     seen: dict[str, set[int]] = {name: set() for name in trackers}
+    steps = iter(steps)
+    first = next(steps, None)       # a bad input fails here, before any output exists
     writers = {name: BagWriter(outs[name]) for name in trackers}
+    done = False
     try:
-        for step in tqdm(steps, desc="tracking", unit="step", disable=not progress,
+        for step in tqdm(itertools.chain([first] if first is not None else [], steps),
+                         desc="tracking", unit="step", disable=not progress,
                          mininterval=1.0):
+            if "detections" in rasters:
+                rasters["detections"].add(step.box_stamps_ns, step.boxes.x,
+                                          step.boxes.direction)
             for name, tracker in trackers.items():
                 t0 = time.perf_counter()
                 current = tracker.update(step)
@@ -158,21 +178,30 @@ def track_to_bags(trackers: Mapping[str, KalmanTracker], steps: Iterable[Step],
                 run.boxes += len(step)
                 run.steps += 1
                 _write(writers[name], streams[name].step(step.stamp_ns, current.ids.tolist()),
-                       run, seen[name])
+                       run, seen[name], rasters.get(name))
         for name, tracker in trackers.items():
             t0 = time.perf_counter()
             tracker.finish()
             runs[name].seconds += time.perf_counter() - t0
-            _write(writers[name], streams[name].finish(), runs[name], seen[name])
+            _write(writers[name], streams[name].finish(), runs[name], seen[name],
+                   rasters.get(name))
+        done = True
     finally:
         for writer in writers.values():
             writer.close()
+        if not done:   # a failure part way: no half-written tracks bag is left behind
+            for name in trackers:
+                shutil.rmtree(outs[name], ignore_errors=True)
     return runs
 
 
-def _write(writer: BagWriter, frames: list, run: TrackRun, seen: set[int]) -> None:
+def _write(writer: BagWriter, frames: list, run: TrackRun, seen: set[int],
+           raster: TimeSpaceRaster | None) -> None:
     for frame in frames:
         writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
         seen.update(frame.ids.tolist())
+        if raster is not None:
+            raster.add(np.full(len(frame), frame.stamp_ns), frame.x, frame.direction,
+                       frame.speed)
     run.frames += len(frames)
     run.ids = len(seen)

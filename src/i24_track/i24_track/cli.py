@@ -17,11 +17,13 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from i24_calib.calibration import Calibration
+from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.cli_args import number
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRUTH_TOPIC
+from i24_msgs_py.time_space import TimeSpaceRaster
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
 from i24_track.batch import (
     has_roadway_detections,
     stream_roadway_detection_steps,
@@ -36,16 +38,21 @@ from i24_track.eval_inputs import (
     load_truth,
     write_source,
 )
+from i24_track.eval_stream import (
+    frame_pairs,
+    stream_frames,
+    stream_size_table,
+    stream_time_range,
+)
 from i24_track.evaluate import (
-    evaluate_tracks,
-    median_sizes,
-    roadway_sequence,
+    RoadwayEvaluation,
     score_tracks,
+    stream_evaluation,
     trajectory_errors,
 )
 from i24_track.plots import error_plot, time_space_plot
 from i24_track.projection import ProjectionStats
-from i24_track.protocol import GpsProtocol, frames_time_range, score_gps, scored_range
+from i24_track.protocol import GpsProtocol, score_gps, scored_range
 from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 
@@ -85,6 +92,25 @@ def _steps(bag: Path, calibration: Path | None, homographies: Sequence[Path] = (
         print(f"warning: {problem} (--strict refuses it)", file=sys.stderr)
 
 
+def _rasters(bag: Path, names: Sequence[str]) -> dict[str, TimeSpaceRaster]:
+    """Empty time-space rasters over the bag's time range and covered x range."""
+    span = BagReader(bag).time_range()
+    if span is None:
+        raise I24Error(f"{bag}: no metadata.yaml, so no time range for --plots")
+    duration = max((span[1] - span[0]) / 1e9, 1.0)
+    x_range = _covered(bag, None)
+    return {n: TimeSpaceRaster(span[0], duration, x_range) for n in names}
+
+
+def _save_rasters(rasters: dict[str, TimeSpaceRaster], folder: Path, title: str
+                  ) -> list[Path]:
+    folder.mkdir(parents=True, exist_ok=True)
+    return [r.save_png(folder / f"time_space_{name}.png",
+                       f"{title}: {name}" + (" (speed)" if name != "detections" else ""),
+                       colour="count" if name == "detections" else "value")
+            for name, r in rasters.items()]
+
+
 def _check_out(path: Path) -> None:
     if path.exists():
         raise I24Error(f"{path}: exists already; not overwriting (remove it or choose "
@@ -108,20 +134,27 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--strict", action="store_true",
                    help="refuse a truncated bag or a chunk that fails its CRC (default: warn)")
+    p.add_argument("--plots", type=Path, metavar="DIR", help="time-space diagrams of the "
+                   "detections and of the tracks (seed Fig. 15/16), rasterized")
     args = p.parse_args(argv)
     if not 0.0 <= args.step_s <= 1.0:
         raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
     _check_out(args.out)
+    rasters = _rasters(args.bag, ["detections", args.tracker]) if args.plots else {}
     stats = ProjectionStats()
     steps = _steps(args.bag, args.calibration, args.homographies, args.step_s,
                    progress=not args.quiet, strict=args.strict, stats=stats)
     truth = load_truth(args.bag) if args.tracker == "oracle" else None
     run = track_to_bags({args.tracker: make_tracker(args.tracker, truth=truth)}, steps,
-                        {args.tracker: args.out}, progress=not args.quiet)[args.tracker]
+                        {args.tracker: args.out}, progress=not args.quiet,
+                        rasters=rasters)[args.tracker]
     write_source(args.out, args.bag, {"tracker": args.tracker})
     print(f"i24-track: {args.tracker}: {run.boxes} boxes ({stats.dropped or 'none'} dropped "
           f"in projection) -> {run.ids} tracks in {run.seconds:.1f} s "
           f"({run.boxes_per_s:,.0f} boxes/s in the tracker); wrote {args.out}")
+    if args.plots:
+        for path in _save_rasters(rasters, args.plots, args.bag.name):
+            print(f"plot: {path}")
     return 0
 
 
@@ -167,43 +200,85 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
                        f"{args.x_range[1]}")
     truth_bag = args.truth or args.gps
     check_same_scenario(args.tracks, truth_bag, args.force)
-    loaded = load_tracks(args.tracks, allow_truncated=args.allow_truncated,
-                         drop_nonfinite=args.drop_nonfinite)
-    for problem in loaded.problems:
-        print(f"i24-eval: warning: {problem}", file=sys.stderr)
-    truth = load_truth(args.gps, gps_topic_or_truth(args.gps)) if args.gps else \
-        load_truth(args.truth)
+    gps_topic = gps_topic_or_truth(args.gps) if args.gps else None
+    truth_range = None if args.gps else _truth_range(args.truth)
     det_range = detections_time_range(args.detections or truth_bag)
     x_range = _covered(truth_bag, args.x_range)
     if args.gps:
+        loaded = load_tracks(args.tracks, allow_truncated=args.allow_truncated,
+                             drop_nonfinite=args.drop_nonfinite)
+        truth = load_truth(args.gps, gps_topic)
         protocol = GpsProtocol(x_range=x_range, median_size=not args.no_median_size)
         scores, truth, tracks = score_gps(truth, loaded.frames, det_range, protocol)
+        errors, per_vehicle = trajectory_errors(truth, tracks, x_range)
+        n_steps, n_dropped, problems = len(truth), loaded.dropped_nonfinite, loaded.problems
     else:
-        tracks = loaded.frames if args.no_median_size else median_sizes(loaded.frames)
-        truth_range = frames_time_range(truth) or (truth[0].stamp_ns, truth[-1].stamp_ns)
-        lo, hi = scored_range(truth_range, det_range)
-        truth = [t for t in truth if lo <= t.stamp_ns <= hi]
-        scores = evaluate_tracks(roadway_sequence(truth, tracks, x_range))
-    errors, per_vehicle = trajectory_errors(truth, tracks, x_range)
-    dropped = f", {loaded.dropped_nonfinite} non-finite states dropped" \
-        if loaded.dropped_nonfinite else ""
-    print(f"x in {x_range} ft, {len(truth)} steps{dropped}: {scores.row()}")
+        report: dict[str, object] = {}
+        span = scored_range(truth_range, det_range)   # type: ignore[arg-type]
+        ev, n_steps = _stream_truth_eval(args, x_range, span, report)
+        scores, errors, per_vehicle = ev.scores, ev.errors, ev.per_vehicle
+        n_dropped = int(report.get("dropped_nonfinite", 0))   # type: ignore[arg-type]
+        problems = report.get("problems", ())
+    for problem in problems:   # type: ignore[union-attr]
+        print(f"i24-eval: warning: {problem}", file=sys.stderr)
+    dropped = f", {n_dropped} non-finite states dropped" if n_dropped else ""
+    print(f"x in {x_range} ft, {n_steps} steps{dropped}: {scores.row()}")
     print(f"matched pairs {errors.pairs}: mean |x| {errors.x:.2f} ft, |y| {errors.y:.2f} ft, "
           f"|speed| {errors.speed:.2f} ft/s")
     if args.json:
         args.json.write_text(_strict_json({
             **scores.__dict__, "x_error_ft": errors.x, "y_error_ft": errors.y,
-            "speed_error_ft_s": errors.speed, "steps": len(truth),
+            "speed_error_ft_s": errors.speed, "steps": n_steps,
             "protocol": "gps" if args.gps else "truth",
-            "dropped_nonfinite": loaded.dropped_nonfinite,
-            "truncated": bool(loaded.problems)}))
-    if args.plots:
+            "dropped_nonfinite": n_dropped, "truncated": bool(problems)}))
+    if args.plots:   # the time-space figure holds the frames (small runs)
         args.plots.mkdir(parents=True, exist_ok=True)
+        if not args.gps:
+            lo, hi = span
+            truth = [t for t in load_truth(truth_bag) if lo <= t.stamp_ns <= hi]
+            tracks = load_tracks(args.tracks, allow_truncated=True,
+                                 drop_nonfinite=args.drop_nonfinite).frames
         time_space_plot(truth, tracks, x_range, args.plots / "time_space.png",
                         args.tracks.name)
         error_plot(per_vehicle, args.plots / "errors.png")
         print(f"plots: {args.plots / 'time_space.png'}, {args.plots / 'errors.png'}")
     return 0
+
+
+def _truth_range(truth_bag: Path) -> tuple[int, int]:
+    """First and last stamp of the truth bag's states (an error where there are none)."""
+    span = stream_time_range(truth_bag, TRUTH_TOPIC)
+    if span is None:
+        raise I24Error(f"{truth_bag}: no truth on {TRUTH_TOPIC}")
+    return span
+
+
+def _stream_truth_eval(args: argparse.Namespace, x_range: tuple[float, float],
+                       span: tuple[int, int], report: dict[str, object]
+                       ) -> tuple[RoadwayEvaluation, int]:
+    """Tracks vs the exact truth in the scored ``span`` (App. 6.1 rule 1), both streamed
+    from their bags (bounded memory): one pass for the median sizes, then the evaluator's
+    two."""
+
+    def tracks() -> Iterator[TracksArray]:
+        return stream_frames(args.tracks, TRACKS_TOPIC, allow_truncated=args.allow_truncated,
+                             drop_nonfinite=args.drop_nonfinite, report=report)
+
+    def truth() -> Iterator[TracksArray]:
+        return stream_frames(args.truth, TRUTH_TOPIC, check=False)
+
+    steps = [0]
+
+    def counted() -> Iterator[tuple[TracksArray, TracksArray | None]]:
+        steps[0] = 0
+        for pair in frame_pairs(truth, tracks, span)():
+            steps[0] += 1
+            yield pair
+
+    sizes = None if args.no_median_size else stream_size_table(tracks())
+    ev = stream_evaluation(counted, x_range, per_vehicle=bool(args.plots),
+                           tracker_sizes=sizes)
+    return ev, steps[0]
 
 
 def _cmd_bench(argv: Sequence[str] | None) -> int:
@@ -241,7 +316,9 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     trackers = {name: make_tracker(name, truth=truth) for name in args.trackers}
     steps = _steps(args.bag, None, step_s=args.step_s, progress=not args.quiet,
                    strict=args.strict)   # made once, each step given to every tracker
-    runs = track_to_bags(trackers, steps, outs, progress=not args.quiet)
+    rasters = _rasters(args.bag, ["detections", *args.trackers])
+    runs = track_to_bags(trackers, steps, outs, progress=not args.quiet, rasters=rasters)
+    figures = _save_rasters(rasters, args.out / "figures", args.bag.name)
     for name in args.trackers:
         tracks = load_tracks(outs[name]).frames
         s = score_tracks(truth, tracks, x_range) if det_range is None else \
@@ -255,7 +332,8 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     (args.out / "trackers.md").write_text(table + "\n")
     (args.out / "trackers.json").write_text(json.dumps(results, indent=1))
     print(table)
-    print(f"wrote {args.out / 'trackers.md'} and trackers.json")
+    print(f"wrote {args.out / 'trackers.md'}, trackers.json and {len(figures)} figures in "
+          f"{args.out / 'figures'}")
     return 0
 
 

@@ -22,6 +22,7 @@ from i24_msgs_py.topics import GPS_TOPIC, ROADWAY_BOXES_TOPIC, TRACKS_TOPIC, TRU
 __all__ = [
     "SOURCE_FILE",
     "LoadedTracks",
+    "check_frame",
     "check_same_scenario",
     "detections_time_range",
     "gps_topic_or_truth",
@@ -83,17 +84,25 @@ def load_tracks(path: str | Path, *, allow_truncated: bool = False,
         raise I24Error(f"{path}: no tracks on {TRACKS_TOPIC}")
     out, dropped = [], 0
     for frame in frames:
-        nonfinite, negative = _bad_rows(frame)
-        if negative.any():
-            raise I24Error(_first_bad(path, frame, negative, "a negative"))
-        if nonfinite.any():
-            if not drop_nonfinite:
-                raise I24Error(_first_bad(path, frame, nonfinite, "a non-finite") +
-                               "; --drop-nonfinite drops them and counts them")
-            dropped += int(nonfinite.sum())
-            frame = frame.select(~nonfinite)
+        frame, n = check_frame(path, frame, drop_nonfinite)
+        dropped += n
         out.append(frame)
     return LoadedTracks(out, dropped, tuple(reader.problems))
+
+
+def check_frame(path: Path, frame: TracksArray, drop_nonfinite: bool
+                ) -> tuple[TracksArray, int]:
+    """``frame`` checked: a negative size raises, a non-finite state raises (or with
+    ``drop_nonfinite`` is dropped); returns the frame and the number dropped."""
+    nonfinite, negative = _bad_rows(frame)
+    if negative.any():
+        raise I24Error(_first_bad(path, frame, negative, "a negative"))
+    if nonfinite.any():
+        if not drop_nonfinite:
+            raise I24Error(_first_bad(path, frame, nonfinite, "a non-finite") +
+                           "; --drop-nonfinite drops them and counts them")
+        return frame.select(~nonfinite), int(nonfinite.sum())
+    return frame, 0
 
 
 def load_truth(path: str | Path, topic: str = TRUTH_TOPIC) -> list[TracksArray]:
@@ -112,15 +121,15 @@ def detections_time_range(path: str | Path) -> tuple[int, int]:
     """First and last stamp (ns) at which the bag holds a detected box: per-camera image
     boxes (``/i24/<cam>/boxes_image``) or fused roadway boxes (``/i24/roadway/boxes``)."""
     path = Path(path)
+    manifest = path / "manifest.json"
+    if manifest.is_file():   # a scenario or an imported truth names its detections' range
+        span = json.loads(manifest.read_text()).get("detections_range_ns")
+        if span:
+            return int(span[0]), int(span[1])
     reader = BagReader(path)
     topics = [t for t in reader.topics()
               if (t.endswith("/boxes_image") and "/truth/" not in t) or t == ROADWAY_BOXES_TOPIC]
     stamps = [boxes.stamp_ns for _, boxes in reader.arrays(topics) if len(boxes)]
-    manifest = path / "manifest.json"
-    if not stamps and manifest.is_file():     # an imported truth names its detections' range
-        span = json.loads(manifest.read_text()).get("detections_range_ns")
-        if span:
-            return int(span[0]), int(span[1])
     if not stamps:
         raise I24Error(f"{path}: no detections (per-camera boxes_image or "
                        f"{ROADWAY_BOXES_TOPIC}) to take the scored time range from")

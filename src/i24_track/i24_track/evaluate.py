@@ -1,10 +1,14 @@
 """Tracks vs truth in roadway coordinates (seed, App. 6.1): both sampled at the same stamps,
-truth clipped to an x range, bird's-eye IoU similarity, then HOTA / CLEAR / identity."""
+truth clipped to an x range, bird's-eye IoU similarity, then HOTA / CLEAR / identity.
+
+Two evaluators give the same scores (to rounding): :func:`evaluate_tracks` on an in-memory
+:class:`~i24_track.metrics.EvalSequence` (the reference), and :func:`stream_scores` on
+re-iterable frame pairs, batch after batch, in memory that does not grow with the number of
+steps (:mod:`i24_track.metrics.streaming`); :func:`score_tracks` uses the latter."""
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,9 +18,16 @@ from i24_track.assignment import sparse_assignment
 from i24_track.detection_eval import LAX_IOU
 from i24_track.iou import intervals, pairwise_iou_sparse
 from i24_track.metrics import EvalSequence, clear_mot, hota, identity
+from i24_track.metrics.errors import ERROR_FIELDS, ErrorAccumulator, TrajectoryErrors
+from i24_track.metrics.roadway import FramePairs, paired_frames, roadway_chunks, roadway_source
+from i24_track.metrics.sizes import SizeTable, median_size_table
+from i24_track.metrics.step_batch import DEFAULT_STEPS_PER_BATCH, StepBatch
+from i24_track.metrics.streaming import DEFAULT_CACHE_BYTES, StreamScores, evaluate_stream
 
-__all__ = ["LAX_IOU", "TrackScores", "evaluate_tracks", "median_sizes", "recall_per_gt",
-           "roadway_sequence", "score_tracks"]
+__all__ = ["LAX_IOU", "RoadwayEvaluation", "SizeTable", "TrackScores", "TrajectoryErrors",
+           "evaluate_tracks", "median_size_table", "median_sizes", "paired_frames",
+           "recall_per_gt", "roadway_sequence", "score_tracks", "stream_evaluation",
+           "stream_scores", "stream_trajectory_errors", "track_scores", "trajectory_errors"]
 
 
 def _iv(t: TracksArray, sel: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -25,26 +36,12 @@ def _iv(t: TracksArray, sel: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def median_sizes(frames: Sequence[TracksArray]) -> list[TracksArray]:
     """Every track's length, width and height replaced by its median over the sequence (the
-    seed's evaluation protocol: one size per tracklet)."""
+    seed's evaluation protocol: one size per tracklet); :class:`SizeTable` per frame when
+    streaming."""
     if not frames:
         return []
-    ids = np.concatenate([f.ids for f in frames]).astype(np.int64)
-    uniq, inverse = np.unique(ids, return_inverse=True)
-    medians = {}
-    for name in ("length", "width", "height"):
-        values = np.concatenate([getattr(f, name) for f in frames]).astype(np.float64)
-        order = np.lexsort((values, inverse))
-        starts = np.searchsorted(inverse[order], np.arange(len(uniq)))
-        counts = np.bincount(inverse, minlength=len(uniq))
-        lo = values[order][starts + (counts - 1) // 2]
-        hi = values[order][starts + counts // 2]
-        medians[name] = 0.5 * (lo + hi)
-    out, offset = [], 0
-    for f in frames:
-        k = inverse[offset:offset + len(f)]
-        offset += len(f)
-        out.append(dataclasses.replace(f, **{name: m[k] for name, m in medians.items()}))
-    return out
+    table = median_size_table(frames)
+    return [table.apply(f) for f in frames]
 
 
 def roadway_sequence(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
@@ -117,50 +114,97 @@ def evaluate_tracks(seq: EvalSequence, threshold: float = LAX_IOU) -> TrackScore
                        c.precision, float(ids_per_gt), c.idsw, recall_per_gt(seq, threshold))
 
 
+def track_scores(s: StreamScores) -> TrackScores:
+    """The headline numbers of a streamed evaluation."""
+    h = s.hota.summary()
+    return TrackScores(h["hota"], h["det_a"], h["ass_a"], s.clear.mota, s.identity.idf1,
+                       s.clear.recall, s.clear.precision, s.ids_per_gt, s.clear.idsw,
+                       s.recall_per_gt)
+
+
+def stream_scores(frame_pairs: FramePairs, x_range: tuple[float, float],
+                  threshold: float = LAX_IOU, tracker_sizes: SizeTable | None = None,
+                  steps_per_batch: int = DEFAULT_STEPS_PER_BATCH,
+                  cache_bytes: int = DEFAULT_CACHE_BYTES) -> TrackScores:
+    """``evaluate_tracks(roadway_sequence(truth, tracks, x_range), threshold)``, streamed.
+
+    Args:
+        frame_pairs: called for a fresh iterator over (truth frame, tracker frame or None)
+            per evaluation step, e.g. :func:`paired_frames` or a reader streaming from disk;
+            called a second time only when the contested HOTA edges exceed ``cache_bytes``.
+        tracker_sizes: the tracker states' sizes from this table (:func:`median_size_table`,
+            App. 6.1), as ``median_sizes(tracks)`` would set them, without new frames.
+        steps_per_batch: steps vectorized together (memory ~ one batch's states and pairs).
+    """
+    source = roadway_source(frame_pairs, x_range, steps_per_batch, tracker_sizes)
+    return track_scores(evaluate_stream(source, threshold, cache_bytes))
+
+
 def score_tracks(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
                  x_range: tuple[float, float]) -> TrackScores:
     """The seed's protocol (App. 6.1) in one call: one median size per track, truth clipped
-    to ``x_range``, then :func:`evaluate_tracks`."""
-    return evaluate_tracks(roadway_sequence(truth, median_sizes(tracks), x_range))
-
-
-@dataclass(frozen=True)
-class TrajectoryErrors:
-    """Mean absolute errors of matched (track, truth) pairs: x, y (ft), speed (ft/s)."""
-
-    pairs: int
-    x: float
-    y: float
-    speed: float
+    to ``x_range``, then the scores of :func:`evaluate_tracks` (streamed)."""
+    return stream_scores(paired_frames(truth, tracks), x_range,
+                         tracker_sizes=median_size_table(tracks))
 
 
 def trajectory_errors(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
                       x_range: tuple[float, float], threshold: float = LAX_IOU
                       ) -> tuple[TrajectoryErrors, dict[int, np.ndarray]]:
-    """Errors of the pairs matched per stamp at IoU >= ``threshold``.
+    """Errors of the pairs matched per stamp at IoU >= ``threshold`` (truth clipped to
+    ``x_range``, every tracker state a candidate; Hungarian on 1 - IoU).
 
     Returns the means and, per truth id, the (K, 4) rows ``[t_s, dx, dy, dv]`` (for plots).
     """
-    by_stamp = {t.stamp_ns: t for t in tracks}
-    lo, hi = x_range
-    per_id: dict[int, list[np.ndarray]] = {}
-    rows_all = []
-    t0 = truth[0].stamp_ns if truth else 0
-    for gt in truth:
-        tr = by_stamp.get(gt.stamp_ns)
-        if tr is None or len(tr) == 0:
-            continue
-        g = np.flatnonzero((gt.x >= lo) & (gt.x <= hi))
-        i, j, iou = pairwise_iou_sparse(_iv(gt, g), _iv(tr, np.arange(len(tr))))
-        ok = iou >= threshold
-        r, c = sparse_assignment(i[ok], j[ok], 1 - iou[ok], len(g), len(tr))
-        gi = g[r]
-        rows = np.column_stack([np.full(len(r), (gt.stamp_ns - t0) / 1e9), tr.x[c] - gt.x[gi],
-                                tr.y[c] - gt.y[gi], tr.speed[c] - gt.speed[gi]])
-        rows_all.append(rows)
-        for k, vid in enumerate(gt.ids[gi].tolist()):
-            per_id.setdefault(int(vid), []).append(rows[k])
-    data = np.concatenate(rows_all) if rows_all else np.zeros((0, 4))
-    means = np.abs(data[:, 1:]).mean(axis=0) if len(data) else np.full(3, np.nan)
-    return (TrajectoryErrors(len(data), *map(float, means)),
-            {k: np.array(v) for k, v in per_id.items()})
+    return stream_trajectory_errors(paired_frames(truth, tracks), x_range, threshold)
+
+
+def stream_trajectory_errors(frame_pairs: FramePairs, x_range: tuple[float, float],
+                             threshold: float = LAX_IOU, per_vehicle: bool = True,
+                             tracker_sizes: SizeTable | None = None,
+                             steps_per_batch: int = DEFAULT_STEPS_PER_BATCH
+                             ) -> tuple[TrajectoryErrors, dict[int, np.ndarray]]:
+    """:func:`trajectory_errors` over re-iterable frame pairs (read once), chunk by chunk;
+    ``per_vehicle`` False: no rows kept (an empty dict), memory independent of the steps."""
+    acc = ErrorAccumulator(threshold, per_vehicle)
+    for chunk in roadway_chunks(frame_pairs(), x_range, steps_per_batch, clip_tracker=False,
+                                fields=ERROR_FIELDS, tracker_sizes=tracker_sizes):
+        acc.add(chunk)
+    return acc.result()
+
+
+@dataclass(frozen=True, eq=False)
+class RoadwayEvaluation:
+    """Scores and trajectory errors of one run (:func:`stream_evaluation`)."""
+
+    scores: TrackScores
+    errors: TrajectoryErrors
+    per_vehicle: dict[int, np.ndarray]
+
+
+def stream_evaluation(frame_pairs: FramePairs, x_range: tuple[float, float],
+                      threshold: float = LAX_IOU, per_vehicle: bool = False,
+                      tracker_sizes: SizeTable | None = None,
+                      steps_per_batch: int = DEFAULT_STEPS_PER_BATCH,
+                      cache_bytes: int = DEFAULT_CACHE_BYTES) -> RoadwayEvaluation:
+    """:func:`stream_scores` and :func:`stream_trajectory_errors` (same ``x_range`` and
+    ``threshold``) from one reading of the frames, the IoU computed once: all tracker states
+    are paired, the scores read the pairs of those in ``x_range``."""
+    acc = ErrorAccumulator(threshold, per_vehicle)
+    readings: list[bool] = []
+
+    def batches(first: bool) -> Iterator[StepBatch]:
+        for chunk in roadway_chunks(frame_pairs(), x_range, steps_per_batch,
+                                    clip_tracker=False, fields=ERROR_FIELDS,
+                                    tracker_sizes=tracker_sizes):
+            if first:
+                acc.add(chunk)
+            yield chunk.step_batch(x_range)
+
+    def source() -> Iterator[StepBatch]:
+        readings.append(True)
+        return batches(len(readings) == 1)
+
+    scores = track_scores(evaluate_stream(source, threshold, cache_bytes))
+    errors, rows = acc.result()
+    return RoadwayEvaluation(scores, errors, rows)

@@ -11,8 +11,9 @@ can change it any more: every stamp before
   kept with its records from birth on),
 * the last record of every open confirmed segment (a later record would interpolate the
   gap after it),
-* the last record of every segment closed less than ``rejoin_s`` ago (the Oracle reuses a
-  vehicle's id when it returns, and its trajectory is interpolated across the gap).
+* with ``rejoin_s`` > 0 (a tracker that gives an id back, as the Oracle does when a vehicle
+  returns: its trajectory is interpolated across the gap), the last record of every segment
+  closed less than ``rejoin_s`` ago.
 
 The frames equal :func:`~i24_track.trajectories.to_frames` of the finished trajectories,
 with two exceptions: a row's class and confidence are those of the latest record when it
@@ -48,7 +49,7 @@ class FrameStream:
     order); :meth:`finish` returns the rest.
     """
 
-    def __init__(self, log: TrajectoryLog, min_length: int = 1, rejoin_s: float = REJOIN_S,
+    def __init__(self, log: TrajectoryLog, min_length: int = 1, rejoin_s: float = 0.0,
                  drain_every: int = DRAIN_EVERY_STEPS) -> None:
         if rejoin_s < 0 or drain_every < 1 or min_length < 1:
             raise ValueError("FrameStream: rejoin_s must be >= 0, drain_every and "
@@ -145,45 +146,73 @@ class FrameStream:
     def _rows(self, ids: np.ndarray, rec: dict[str, np.ndarray], grid: np.ndarray,
               horizon: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """Rows at the ``grid`` stamps from the records of final segments (grouped by id,
-        interpolated between records), and which records to keep as next drain's anchors
-        (each id's records from its last one at or before ``horizon`` on)."""
+        interpolated between records as ``np.interp`` does, vectorized over ids), and which
+        records to keep as next drain's anchors (each id's records from its last one at or
+        before ``horizon`` on)."""
         order = np.lexsort((rec["stamp"], ids))
-        ids = ids[order]
-        t_all, s_all = rec["stamp"][order], rec["states"][order]
-        anchors = np.zeros(len(ids), bool)
-        starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]]) if len(ids) else []
-        ends = np.r_[starts[1:], len(ids)] if len(ids) else []
-        parts = []
-        for a, b in zip(np.asarray(starts).tolist(), np.asarray(ends).tolist(), strict=True):
-            t = t_all[a:b]
-            done = int(np.searchsorted(t, horizon, side="right"))   # records <= horizon
-            anchors[a + max(done - 1, 0):b] = True
-            inside = grid[(grid >= t[0]) & (grid <= t[-1])]
-            if not len(inside):
-                continue
-            s = np.column_stack([np.interp(inside, t, s_all[a:b, k]) for k in range(6)])
-            status = np.where(np.isin(inside, t), TrackStatus.CONFIRMED, TrackStatus.LOST)
-            last = a + max(done, 1) - 1
-            vid = int(ids[a])
-            parts.append((np.full(len(inside), vid), inside, s, status,
-                          np.full(len(inside), self._direction[vid]),
-                          np.full(len(inside), rec["cls"][order][last]),
-                          np.full(len(inside), rec["conf"][order][last])))
-        back = np.empty(len(ids), bool)
+        ids, t = ids[order], rec["stamp"][order]
+        states = rec["states"][order]
+        n = len(ids)
+        if n == 0:
+            return _columns(None), np.zeros(0, bool)
+        starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+        ends = np.r_[starts[1:], n]
+        group = np.repeat(np.arange(len(starts)), ends - starts)
+        # a key increasing over (group, stamp): searches stay inside their group
+        t0 = int(t.min())
+        span = int(t.max()) - t0 + 1
+        key = group * span + (t - t0)
+        last = np.searchsorted(key, np.arange(len(starts)) * span
+                               + (min(horizon, int(t.max())) - t0), side="right") - 1
+        last = np.maximum(last, starts)                       # each id's newest final record
+        anchors = np.zeros(n, bool)
+        anchors[np.flatnonzero(np.arange(n) >= last[group])] = True
+        lo = np.searchsorted(grid, t[starts], side="left")
+        hi = np.searchsorted(grid, t[ends - 1], side="right")
+        counts = np.maximum(hi - lo, 0)
+        row_group = np.repeat(np.arange(len(starts)), counts)
+        g = grid[lo[row_group] + np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts,
+                                                                     counts)]
+        j = np.searchsorted(key, row_group * span + (g - t0), side="right") - 1
+        j1 = np.minimum(j + 1, ends[row_group] - 1)
+        values = _interp(g.astype(np.float64), t.astype(np.float64), states, j, j1,
+                         ends[row_group] - 1)
+        status = np.where(t[j] == g, TrackStatus.CONFIRMED, TrackStatus.LOST)
+        vid = ids[starts]
+        direction = np.array([self._direction[int(v)] for v in vid.tolist()], np.int8)
+        pick = order[last]
+        cols = (vid[row_group], g, values, status, direction[row_group],
+                rec["cls"][pick][row_group], rec["conf"][pick][row_group])
+        back = np.empty(n, bool)
         back[order] = anchors
-        return _columns(parts), back
+        return _columns(cols), back
 
 
-def _columns(parts: list[tuple[np.ndarray, ...]]) -> dict[str, np.ndarray]:
-    """The TracksArray columns (and ``stamp_ns``) of the rows in ``parts``."""
-    if not parts:
+def _interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray, j: np.ndarray, j1: np.ndarray,
+            end: np.ndarray) -> np.ndarray:
+    """``np.interp`` of each column of ``fp`` (R, 6) at ``x`` (M,), where ``j`` is each x's
+    last record at or before it and ``j1`` the next (``end``: its group's last record),
+    with np.interp's rules: the right end and exact hits take the record's value."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = (fp[j1] - fp[j]) / (xp[j1] - xp[j])[:, None]
+        out = slope * (x - xp[j])[:, None] + fp[j]
+    exact = (x == xp[j]) | (j1 == j)
+    out[exact] = fp[j][exact]
+    at_end = x >= xp[end]
+    out[at_end] = fp[end][at_end]
+    return out
+
+
+def _columns(cols: tuple[np.ndarray, ...] | None) -> dict[str, np.ndarray]:
+    """The TracksArray columns (and ``stamp_ns``) of rows ``(ids, stamps, states (M, 6),
+    status, direction, classes, confidences)``."""
+    if cols is None:
         return {"stamp_ns": np.zeros(0, np.int64), "ids": np.zeros(0, np.uint64),
                 **{k: np.zeros(0) for k in ("x", "y", "length", "width", "height", "speed",
                                              "confidences")},
                 "direction": np.zeros(0, np.int8), "classes": np.zeros(0, np.uint8),
                 "status": np.zeros(0, np.uint8)}
-    vid, stamp, s, status, direction, cls, conf = (np.concatenate(c) for c in zip(*parts,
-                                                                                  strict=True))
+    vid, stamp, s, status, direction, cls, conf = cols
     return {"stamp_ns": stamp, "ids": vid.astype(np.uint64), "x": s[:, 0], "y": s[:, 1],
             "length": s[:, 2], "width": s[:, 3], "height": s[:, 4], "speed": s[:, 5],
             "direction": direction, "classes": cls, "confidences": conf, "status": status}

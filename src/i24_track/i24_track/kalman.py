@@ -1,31 +1,75 @@
 """A vectorized Kalman filter for roadway tracks, state [x, y, l, w, h, v] (ft, ft/s).
 
 Constant velocity along x (``x += v dt``), everything else a random walk.  All tracks are
-predicted and updated at once with batched matrix products (filterpy filters one track per
-object, a Python loop per box; at ~1,000 live tracks that loop dominates).  The default
-noise is the I-24 authors' fitted filter (``kalman_filter_params/kf_params_save4.json``:
-initial P, per-step Q of class 0, R), with Q scaled by dt / 0.1 s.
+predicted and updated at once (filterpy filters one track per object, a Python loop per box;
+at ~1,000 live tracks that loop dominates).  The default noise is the I-24 authors' fitted
+filter (``kalman_filter_params/kf_params_save4.json``: initial P, per-step Q of class 0, R),
+with Q scaled by dt / 0.1 s.
 
 A new track's size starts from its class's fitted mean size (``class_size`` of the same
 file) fused with the first box: the prior has variance ``p0`` and the box ``r``, so a
 sedan's first length is ``(p0_l * l_box + r_l * 14.99) / (p0_l + r_l)`` (83 % box, 17 %
 prior; width 62 % box, height 40 %), and the variance ``p0 r / (p0 + r)``.
+
+With diagonal ``p0``, ``q`` and ``r`` the covariance only ever couples x with v, so it is
+kept as its diagonal (N, 6) and that pair (N, 2), and predict / update are closed forms of
+the matrix products ``F P F^T + Q`` and ``P - K H P`` (tens of array operations instead of
+two 6 x 6 products per track).  Each of their multiply-adds is fused (one rounding, as the
+FMA kernels of the BLAS that computed the matrix form round), so the states equal the
+matrix form's to the bit, on any machine.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from i24_msgs_py.classes import MEAN_SIZE_FT, NUM_CLASSES
 
-__all__ = ["KalmanBank", "KalmanParams"]
+__all__ = ["KalmanBank", "KalmanParams", "fused_multiply_add"]
 
 STATE_DIM, MEAS_DIM = 6, 5
 _STEP_S = 0.1
 _SIZE = slice(2, 5)   # l, w, h in the state and the measurement
+_X, _V = 0, 5         # the coupled pair of the state
 _DEFAULT_SIZES = tuple(MEAN_SIZE_FT[c] for c in sorted(MEAN_SIZE_FT))
+#: Veltkamp's splitter for binary64 (2^27 + 1): a = hi + lo with 26-bit halves.
+_SPLITTER = 134217729.0
+
+
+def _two_product(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(p, e) with p = fl(a b) and p + e = a b exactly (Dekker; no overflow)."""
+    p = a * b
+    t = _SPLITTER * a
+    a_hi = t - (t - a)
+    a_lo = a - a_hi
+    t = _SPLITTER * b
+    b_hi = t - (t - b)
+    b_lo = b - b_hi
+    return p, ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+
+
+def _two_sum(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(s, e) with s = fl(a + b) and s + e = a + b exactly (Knuth)."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+def fused_multiply_add(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``a * b + c`` rounded once (float64 arrays of one shape), like the FMA instruction.
+
+    Boldo & Melquiond's emulation (IEEE Trans. Computers 57(4), 2008): the exact product
+    and sum are split into error-free pairs and their tail rounded to odd, so the final
+    rounding to nearest is the correct one.  Valid away from overflow and underflow.
+    """
+    uh, ul = _two_product(a, b)
+    th, tl = _two_sum(c, uh)
+    s, e = _two_sum(tl, ul)
+    even = (s.view(np.int64) & 1) == 0
+    odd = np.where((e != 0) & even, np.nextafter(s, np.copysign(np.inf, e)), s)
+    return th + odd
 
 
 def _diag(values: tuple[float, ...]) -> np.ndarray:
@@ -61,55 +105,88 @@ class KalmanParams:
                              "(l, w, h) triples")
 
 
-@dataclass
 class KalmanBank:
-    """States (N, 6) and covariances (N, 6, 6) of N tracks (a mutable working set)."""
+    """States (N, 6) and covariances of N tracks (a mutable working set).
 
-    params: KalmanParams = field(default_factory=KalmanParams)
-    x: np.ndarray = field(default_factory=lambda: np.zeros((0, STATE_DIM)))
-    p: np.ndarray = field(default_factory=lambda: np.zeros((0, STATE_DIM, STATE_DIM)))
+    Attributes:
+        x: (N, 6) float64 states [x, y, l, w, h, v].
+        var: (N, 6) float64 the covariances' diagonals.
+        xv: (N, 2) float64 their only off-diagonal entries, [P[x, v], P[v, x]].
+    """
+
+    def __init__(self, params: KalmanParams | None = None) -> None:
+        self.params = params or KalmanParams()
+        self.x = np.zeros((0, STATE_DIM))
+        self.var = np.zeros((0, STATE_DIM))
+        self.xv = np.zeros((0, 2))
+        self._q = np.asarray(self.params.q, np.float64)
+        self._r = np.asarray(self.params.r, np.float64)
 
     def __len__(self) -> int:
         return len(self.x)
+
+    @property
+    def p(self) -> np.ndarray:
+        """(N, 6, 6) the full covariances (a new array)."""
+        p = np.zeros((len(self.x), STATE_DIM, STATE_DIM))
+        idx = np.arange(STATE_DIM)
+        p[:, idx, idx] = self.var
+        p[:, _X, _V], p[:, _V, _X] = self.xv[:, 0], self.xv[:, 1]
+        return p
 
     def spawn(self, meas: np.ndarray, speed: np.ndarray, classes: np.ndarray | None = None
               ) -> None:
         """Append tracks initialized from measurements (K, 5), prior speeds (K,) ft/s and,
         with ``classes`` (K,) and ``params.class_sizes``, the class size prior."""
         x = np.column_stack([meas, speed]).astype(np.float64)
-        p = np.broadcast_to(_diag(self.params.p0), (len(meas), STATE_DIM, STATE_DIM)).copy()
+        var = np.broadcast_to(np.asarray(self.params.p0, np.float64),
+                              (len(meas), STATE_DIM)).copy()
         if classes is not None and self.params.class_sizes and len(meas):
             prior = np.asarray(self.params.class_sizes)[np.asarray(classes, np.int64)]
             p0 = np.asarray(self.params.p0)[_SIZE]
             r = np.asarray(self.params.r)[_SIZE]
             x[:, _SIZE] = (p0 * meas[:, _SIZE] + r * prior) / (p0 + r)
-            idx = np.arange(2, 5)
-            p[:, idx, idx] = p0 * r / (p0 + r)
+            var[:, _SIZE] = p0 * r / (p0 + r)
         self.x = np.concatenate([self.x, x])
-        self.p = np.concatenate([self.p, p])
+        self.var = np.concatenate([self.var, var])
+        self.xv = np.concatenate([self.xv, np.zeros((len(meas), 2))])
 
     def keep(self, mask: np.ndarray) -> None:
         """Drop the tracks where ``mask`` is False."""
-        self.x, self.p = self.x[mask], self.p[mask]
+        self.x, self.var, self.xv = self.x[mask], self.var[mask], self.xv[mask]
 
     def predict(self, dt: np.ndarray, index: np.ndarray | None = None) -> None:
-        """Advance tracks ``index`` (default: all) by their own dt (seconds, >= 0)."""
+        """Advance tracks ``index`` (default: all) by their own dt (seconds, >= 0):
+        ``x += v dt``, ``P = F P F^T + Q dt / 0.1 s``."""
         sel = slice(None) if index is None else np.asarray(index, np.int64)
-        x, p = self.x[sel], self.p[sel]
+        x, var, xv = self.x[sel], self.var[sel], self.xv[sel]
         dt = np.broadcast_to(np.asarray(dt, dtype=np.float64).reshape(-1), (len(x),))
-        f = np.broadcast_to(np.eye(STATE_DIM), (len(dt), STATE_DIM, STATE_DIM)).copy()
-        f[:, 0, 5] = dt
-        q = _diag(self.params.q)[None] * (dt / _STEP_S)[:, None, None]
-        self.x[sel] = np.einsum("nij,nj->ni", f, x)
-        self.p[sel] = f @ p @ f.transpose(0, 2, 1) + q
+        x[:, _X] = x[:, _X] + dt * x[:, _V]
+        p_xx, p_vv, p_xv, p_vx = var[:, _X], var[:, _V], xv[:, 0], xv[:, 1]
+        # (F P)[x, x], (F P)[x, v] = (F P F^T)[x, v], (F P F^T)[v, x]
+        first = fused_multiply_add(np.stack([dt, dt, p_vv]), np.stack([p_vx, p_vv, dt]),
+                                   np.stack([p_xx, p_xv, p_vx]))
+        fp_xx, fp_xv = first[0], first[1]
+        var[:, _X] = fused_multiply_add(fp_xv, dt, fp_xx)
+        var += self._q * (dt / _STEP_S)[:, None]
+        xv[:, 0], xv[:, 1] = fp_xv, first[2]
+        self.x[sel], self.var[sel], self.xv[sel] = x, var, xv
 
     def update(self, index: np.ndarray, meas: np.ndarray) -> None:
-        """Fuse measurements (K, 5) [x, y, l, w, h] into tracks ``index`` (K,)."""
+        """Fuse measurements (K, 5) [x, y, l, w, h] into tracks ``index`` (K,) (distinct):
+        ``K = P H^T S^-1`` with S = H P H^T + R diagonal."""
         if len(index) == 0:
             return
-        p = self.p[index]
-        s = p[:, :MEAS_DIM, :MEAS_DIM] + _diag(self.params.r)[None]
-        k = p[:, :, :MEAS_DIM] @ np.linalg.inv(s)
-        resid = meas - self.x[index, :MEAS_DIM]
-        self.x[index] = self.x[index] + np.einsum("nij,nj->ni", k, resid)
-        self.p[index] = p - k @ p[:, :MEAS_DIM, :]
+        x, var, xv = self.x[index], self.var[index], self.xv[index]
+        inv = 1.0 / (var[:, :MEAS_DIM] + self._r)
+        gain = var[:, :MEAS_DIM] * inv                 # K[j, j], j < 5
+        gain_vx = xv[:, 1] * inv[:, _X]                # K[v, x]
+        resid = meas - x[:, :MEAS_DIM]
+        x[:, :MEAS_DIM] = x[:, :MEAS_DIM] + gain * resid
+        x[:, _V] = x[:, _V] + gain_vx * resid[:, _X]
+        var_v = var[:, _V] - gain_vx * xv[:, 0]
+        xv = np.column_stack([xv[:, 0] - gain[:, _X] * xv[:, 0],
+                              xv[:, 1] - gain_vx * var[:, _X]])
+        var[:, :MEAS_DIM] = var[:, :MEAS_DIM] - gain * var[:, :MEAS_DIM]
+        var[:, _V] = var_v
+        self.x[index], self.var[index], self.xv[index] = x, var, xv

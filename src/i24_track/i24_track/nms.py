@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from i24_track.iou import intervals, pairwise_iou_sparse
+from i24_track.iou import intervals, overlap_iou
 
 __all__ = ["nms"]
+
+_UNDECIDED, _KEPT, _SUPPRESSED = 0, 1, -1
 
 
 def nms(x: np.ndarray, y: np.ndarray, length: np.ndarray, width: np.ndarray,
@@ -20,18 +22,21 @@ def nms(x: np.ndarray, y: np.ndarray, length: np.ndarray, width: np.ndarray,
     n = len(x)
     if n == 0:
         return np.zeros(0, np.int64)
-    iv = intervals(x, y, length, width, direction)
-    i, j, iou = pairwise_iou_sparse(iv, iv)
+    a, b, iou = overlap_iou(intervals(x, y, length, width, direction))   # each pair once
     rank = np.empty(n, np.int64)
-    rank[np.argsort(-score, kind="stable")] = np.arange(n)
-    sel = (iou > threshold) & (rank[i] < rank[j])   # i outranks j
-    hi, lo = i[sel], j[sel]
-    state = np.zeros(n, np.int8)                     # 0 undecided, 1 kept, -1 suppressed
-    while (state == 0).any():
-        undecided_hi = np.zeros(n, bool)
-        np.logical_or.at(undecided_hi, lo, state[hi] == 0)
-        kept_hi = np.zeros(n, bool)
-        np.logical_or.at(kept_hi, lo, state[hi] == 1)
-        state[(state == 0) & kept_hi] = -1
-        state[(state == 0) & ~undecided_hi & ~kept_hi] = 1
-    return np.flatnonzero(state == 1)
+    rank[np.argsort(-np.asarray(score), kind="stable")] = np.arange(n)
+    sel = iou > threshold
+    a, b = a[sel], b[sel]
+    first = rank[a] < rank[b]
+    hi, lo = np.where(first, a, b), np.where(first, b, a)          # hi outranks lo
+    state = np.full(n, _KEPT, np.int8)
+    state[lo] = _UNDECIDED                  # a box nothing outranks is kept at once
+    while len(lo):
+        above = state[hi]
+        state[lo[above == _KEPT]] = _SUPPRESSED        # a kept box outranks it
+        blocked = np.zeros(n, bool)                     # an undecided box outranks it
+        blocked[lo[above == _UNDECIDED]] = True
+        state[lo[(state[lo] == _UNDECIDED) & ~blocked[lo]]] = _KEPT
+        open_ = state[lo] == _UNDECIDED
+        hi, lo = hi[open_], lo[open_]
+    return np.flatnonzero(state == _KEPT)

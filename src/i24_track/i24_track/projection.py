@@ -8,6 +8,7 @@ counted by reason.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -122,19 +123,51 @@ class TimedCalibration:
     """A base calibration (roadway system, fields of view) whose homographies come from a
     :class:`HomographyStore` at each stamp (dynamic -> online -> static -> sift -> reference).
     Views are cached per camera and record, so a series with 10 s bins costs one
-    :class:`Calibration` per camera and bin."""
+    :class:`Calibration` per camera and bin; the last answer per camera is reused until the
+    next start or end of any of its records (a lookup per message costs more than the
+    message's projection)."""
 
     def __init__(self, base: Calibration, store: HomographyStore) -> None:
         self.base = base
         self.store = store
         self._views: dict[tuple[str, int, int], Calibration] = {}
+        self._last: dict[str, tuple[int, int, Calibration | None]] = {}
+        self._bounds: dict[str, list[int]] | None = None
 
     def changed(self) -> None:
         """Call after adding records to the store (drops the cached views)."""
         self._views.clear()
+        self._last.clear()
+        self._bounds = None
+
+    def _span(self, camera_id: str, stamp_ns: int) -> tuple[int, int]:
+        """The interval around ``stamp_ns`` in which no record of the camera starts or
+        ends (every lookup in it has the same answer)."""
+        if self._bounds is None:
+            bounds: dict[str, set[int]] = {}
+            for r in self.store.records():
+                edges = bounds.setdefault(r.camera_id, set())
+                edges.add(r.valid_from_ns)
+                if r.valid_until_ns:
+                    edges.add(r.valid_until_ns)
+            self._bounds = {c: sorted(e) for c, e in bounds.items()}
+        edges = self._bounds.get(camera_id, [])
+        i = bisect.bisect_right(edges, stamp_ns)
+        lo = edges[i - 1] if i else -(2**63)
+        hi = edges[i] if i < len(edges) else 2**63 - 1
+        return lo, hi
 
     def at(self, camera_id: str, stamp_ns: int) -> Calibration | None:
         """``camera_id``'s sides valid at ``stamp_ns`` (None: no side has a homography)."""
+        last = self._last.get(camera_id)
+        if last is not None and last[0] <= stamp_ns < last[1]:
+            return last[2]
+        lo, hi = self._span(camera_id, stamp_ns)
+        view = self._lookup(camera_id, stamp_ns)
+        self._last[camera_id] = (lo, hi, view)
+        return view
+
+    def _lookup(self, camera_id: str, stamp_ns: int) -> Calibration | None:
         found = {d: self.store.lookup(camera_id, d, stamp_ns).record for d in (1, -1)}
         key = (camera_id, id(found[1]), id(found[-1]))
         if key not in self._views:

@@ -52,6 +52,17 @@ class Step:
         object.__setattr__(self, "box_stamps_ns", stamps)
 
     @classmethod
+    def trusted(cls, boxes: RoadwayBoxesArray, box_stamps_ns: np.ndarray) -> Step:
+        """Internal hot paths only: a step built without validation from stamps already
+        (N,) int64, owned by the step, none newer than ``boxes.stamp_ns``."""
+        step = object.__new__(cls)
+        if box_stamps_ns.flags.writeable:
+            box_stamps_ns.setflags(write=False)
+        object.__setattr__(step, "boxes", boxes)
+        object.__setattr__(step, "box_stamps_ns", box_stamps_ns)
+        return step
+
+    @classmethod
     def of(cls, parts: RoadwayBoxesArray | Sequence[RoadwayBoxesArray],
            stamp_ns: int | None = None) -> Step:
         """A step from one container or several (one per camera message); its stamp is
@@ -76,8 +87,12 @@ class Step:
         return len(self.boxes)
 
     def select(self, index: np.ndarray) -> Step:
-        """The step with only the boxes ``index`` (a mask or indices)."""
-        return Step(self.boxes.select(index), self.box_stamps_ns[index])
+        """The step with only the boxes ``index`` (a mask or indices; selections of valid
+        columns are valid, so nothing is validated again)."""
+        b = self.boxes
+        boxes = RoadwayBoxesArray.trusted(stamp_ns=b.stamp_ns, **{
+            k: getattr(b, k)[index] for k in _BOX_FIELDS})
+        return Step.trusted(boxes, self.box_stamps_ns[index])
 
     def lag_s(self) -> np.ndarray:
         """(N,) seconds from each box's stamp to the step's (>= 0)."""

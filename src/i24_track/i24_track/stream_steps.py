@@ -30,7 +30,7 @@ from i24_track.step import Step
 __all__ = ["REORDER_S", "WINDOW_MESSAGES", "stream_image_steps"]
 
 #: Messages gathered before they are projected together.
-WINDOW_MESSAGES = 20_000
+WINDOW_MESSAGES = 100_000
 #: The newest seconds of a window held back for messages still to come.
 REORDER_S = 1.0
 _COLUMNS = ("x", "y", "length", "width", "height")
@@ -71,7 +71,7 @@ class _Boxes:
     def empty(cls) -> _Boxes:
         cols = {k: np.zeros(0) for k in _COLUMNS}
         cols |= {"direction": np.zeros(0, np.int8), "classes": np.zeros(0, np.uint8),
-                 "confidences": np.zeros(0, np.float32), "camera_ids": np.zeros(0, object)}
+                 "confidences": np.zeros(0, np.float32), "camera": np.zeros(0, np.int32)}
         return cls(cols, np.zeros(0, np.int64), np.zeros(0, np.int64))
 
     def take(self, sel: np.ndarray) -> _Boxes:
@@ -88,9 +88,12 @@ def _keys(stamps: np.ndarray, step_ns: int) -> np.ndarray:
     return stamps if step_ns <= 0 else stamps // step_ns * step_ns
 
 
-def _project_window(window: _Window, step_ns: int, stats: ProjectionStats | None) -> _Boxes:
-    """Every box of the window projected, in bag order (message order, then box order)."""
+def _project_window(window: _Window, step_ns: int, cameras: dict[str, int],
+                    stats: ProjectionStats | None) -> _Boxes:
+    """Every box of the window projected, in bag order (message order, then box order);
+    ``cameras``: camera id -> number (grows with new cameras)."""
     parts, msgs, within = [], [], []
+    all_stamps = np.asarray(window.stamps, np.int64)
     for key, (camera_id, cal, index) in window.views.items():
         counts = np.array([len(c) for c in window.classes[key]])
         corners = np.concatenate(window.corners[key]).reshape(-1, 8, 2)
@@ -99,20 +102,22 @@ def _project_window(window: _Window, step_ns: int, stats: ProjectionStats | None
         cols, direction, keep = project_corners(camera_id, corners, classes, cal, stats)
         msg = np.repeat(np.asarray(index, np.int64), counts)
         box = np.arange(len(msg)) - np.repeat(np.cumsum(counts) - counts, counts)
-        stamp = np.asarray(window.stamps, np.int64)[msg[keep]]
         cols = {k: v[keep] for k, v in cols.items()}
         cols |= {"direction": direction[keep], "classes": classes[keep],
                  "confidences": conf[keep],
-                 "camera_ids": np.full(int(keep.sum()), camera_id, dtype=object)}
-        parts.append(_Boxes(cols, stamp, _keys(stamp, step_ns)))
+                 "camera": np.full(int(keep.sum()), cameras.setdefault(camera_id,
+                                                                        len(cameras)),
+                                   np.int32)}
+        parts.append(cols)
         msgs.append(msg[keep])
         within.append(box[keep])
     if not parts:
         return _Boxes.empty()
-    boxes = parts[0]
-    for p in parts[1:]:
-        boxes = boxes + p
-    return boxes.take(np.lexsort((np.concatenate(within), np.concatenate(msgs))))
+    msg = np.concatenate(msgs)
+    order = np.lexsort((np.concatenate(within), msg))
+    stamp = all_stamps[msg[order]]
+    return _Boxes({k: np.concatenate([p[k] for p in parts])[order] for k in parts[0]},
+                  stamp, _keys(stamp, step_ns))
 
 
 class _StepCutter:
@@ -120,6 +125,8 @@ class _StepCutter:
 
     def __init__(self, step_ns: int, reorder_ns: int, stats: ProjectionStats | None) -> None:
         self.step_ns, self.reorder_ns, self.stats = step_ns, reorder_ns, stats
+        self.cameras: dict[str, int] = {}      # camera id -> number in the boxes' columns
+        self._names = np.zeros(0, object)
         self.held = _Boxes.empty()
         self.held_msgs: dict[int, int] = {}    # step key -> newest message stamp
         self.done_key: int | None = None       # the last step handed out
@@ -151,13 +158,16 @@ class _StepCutter:
         self.held = boxes.take(~out_sel)
         order = np.argsort(out.key, kind="stable")
         out = out.take(order)
+        if len(self._names) != len(self.cameras):
+            self._names = np.array(list(self.cameras), dtype=object)
         bounds = np.searchsorted(out.key, ready, side="left").tolist() + [len(out.key)]
         steps = []
         for i, k in enumerate(ready):
             sel = slice(bounds[i], bounds[i + 1])
             stamp = self.held_msgs.pop(k)
-            boxes_k = RoadwayBoxesArray(stamp_ns=stamp,
-                                        **{c: v[sel] for c, v in out.cols.items()})
+            cols = {c: v[sel] for c, v in out.cols.items()}
+            cols["camera_ids"] = self._names[cols.pop("camera")]
+            boxes_k = RoadwayBoxesArray(stamp_ns=stamp, **cols)
             steps.append(Step(boxes_k, out.stamp[sel]))
         self.done_key = ready[-1]
         return steps
@@ -187,8 +197,8 @@ def stream_image_steps(bag: BagReader, topics: list[str], timed: TimedCalibratio
             continue
         gathered.add(cal, camera_id, stamp, corners, classes, conf)
         if len(gathered.stamps) >= window:
-            yield from cutter.add(_project_window(gathered, step_ns, stats),
+            yield from cutter.add(_project_window(gathered, step_ns, cutter.cameras, stats),
                                   np.asarray(gathered.stamps, np.int64), final=False)
             gathered = _Window()
-    yield from cutter.add(_project_window(gathered, step_ns, stats),
+    yield from cutter.add(_project_window(gathered, step_ns, cutter.cameras, stats),
                           np.asarray(gathered.stamps, np.int64), final=True)

@@ -17,10 +17,11 @@ import numpy as np
 from i24_track.assignment import max_weight_assignment
 from i24_track.metrics.sequence import EvalSequence
 
-__all__ = ["ClearResult", "clear_mot"]
+__all__ = ["CONTINUE_BONUS", "ClearResult", "clear_mot"]
 
 _EPS = np.finfo(float).eps
-_CONTINUE_BONUS = 1000.0
+#: Score bonus that makes continuing last timestep's match win over any similarity.
+CONTINUE_BONUS = 1000.0
 
 
 @dataclass(frozen=True)
@@ -85,7 +86,7 @@ def clear_mot(seq: EvalSequence, threshold: float = 0.5) -> ClearResult:
             continue
         ok = s >= threshold - _EPS
         r, c, s = r[ok], c[ok], s[ok]
-        score = _CONTINUE_BONUS * (t[c] == prev_step[g[r]]) + s
+        score = CONTINUE_BONUS * (t[c] == prev_step[g[r]]) + s
         k = max_weight_assignment(r, c, score, len(g), len(t))
         m_gt, m_tr = g[r[k]], t[c[k]]
         before = prev_id[m_gt]

@@ -17,7 +17,7 @@ from scipy import sparse
 from i24_track.assignment import max_weight_assignment
 from i24_track.metrics.sequence import EvalSequence
 
-__all__ = ["ALPHAS", "HotaResult", "hota"]
+__all__ = ["ALPHAS", "HotaResult", "hota", "hota_from_counts"]
 
 ALPHAS = np.arange(0.05, 0.99, 0.05)
 _EPS = np.finfo(float).eps
@@ -64,7 +64,7 @@ def hota(seq: EvalSequence) -> HotaResult:
                            minlength=seq.num_tracker_ids).astype(float)
     if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
         fn[:], fp[:] = seq.num_gt_dets, seq.num_tracker_dets
-        return _finish(tp, fn, fp, loc, [None] * n_a, gt_count, tr_count)
+        return hota_from_counts(tp, fn, fp, loc, [None] * n_a, gt_count, tr_count)
     # global alignment from the per-step "IoU of similarities"
     gi_all, ti_all, v_all = [], [], []
     for g, t, (r, c, s) in zip(seq.gt_ids, seq.tracker_ids, seq.pairs, strict=True):
@@ -105,11 +105,14 @@ def hota(seq: EvalSequence) -> HotaResult:
         loc[a] = ms[ok].sum()
         counts.append(_pair_sum(mg[ok], mt[ok], np.ones(int(ok.sum())), shape).tocoo()
                       if ok.any() else None)
-    return _finish(tp, fn, fp, loc, counts, gt_count, tr_count)
+    return hota_from_counts(tp, fn, fp, loc, counts, gt_count, tr_count)
 
 
-def _finish(tp: np.ndarray, fn: np.ndarray, fp: np.ndarray, loc: np.ndarray,
-            counts: list, gt_count: np.ndarray, tr_count: np.ndarray) -> HotaResult:
+def hota_from_counts(tp: np.ndarray, fn: np.ndarray, fp: np.ndarray, loc: np.ndarray,
+                     counts: list, gt_count: np.ndarray, tr_count: np.ndarray) -> HotaResult:
+    """HOTA from the per-alpha (19,) TP, FN, FP and summed similarity of the matches, and per
+    alpha the matched-pair counts (a COO matrix over (truth id, tracker id), or None), given
+    each id's number of timesteps."""
     n_a = len(tp)
     ass_a, ass_re, ass_pr = np.zeros(n_a), np.zeros(n_a), np.zeros(n_a)
     for a, m in enumerate(counts):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from i24_track.iou import candidate_pairs, intervals, pairwise_iou_sparse
+from i24_track.iou import candidate_pairs, intervals, overlap_iou
 
 __all__ = ["SAME_LANE_FT", "Footprints", "duplicates", "explained", "speed_prior"]
 
@@ -57,8 +57,8 @@ def explained(boxes: Footprints, tracks: Footprints, threshold: float) -> np.nda
     out = np.zeros(len(boxes[0]), bool)
     if len(tracks[0]) == 0 or len(out) == 0 or threshold >= 1.0:
         return out
-    i, j, iou = pairwise_iou_sparse(intervals(*boxes), intervals(*tracks))
-    hit = (iou > threshold) & (boxes[4][i] == tracks[4][j])
+    i, j, iou = overlap_iou(intervals(*boxes), intervals(*tracks), boxes[4], tracks[4])
+    hit = iou > threshold
     out[i[hit]] = True
     return out
 
@@ -70,9 +70,8 @@ def duplicates(tracks: Footprints, born_ns: np.ndarray, threshold: float) -> np.
     out = np.zeros(len(tracks[0]), bool)
     if threshold >= 1.0 or len(out) < 2:
         return out
-    iv = intervals(*tracks)
-    i, j, iou = pairwise_iou_sparse(iv, iv)
-    sel = (iou >= threshold) & (i < j) & (tracks[4][i] == tracks[4][j])
-    i, j = i[sel], j[sel]
+    a, b, iou = overlap_iou(intervals(*tracks), None, tracks[4])   # each pair once
+    sel = iou >= threshold
+    i, j = np.minimum(a[sel], b[sel]), np.maximum(a[sel], b[sel])
     out[np.where(born_ns[i] > born_ns[j], i, j)] = True
     return out

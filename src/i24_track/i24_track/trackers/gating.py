@@ -1,5 +1,5 @@
 """Candidate (track, box) pairs and their costs: L2 distance or 1 - bird's-eye IoU, gated,
-same direction only.  Sparse throughout (a sort-based sweep along x).
+same direction only.  Sparse throughout (sweeps along x over sorted starts).
 
 Tracks are given at the step's stamp; a box captured ``lag`` seconds earlier is compared with
 each track moved back along x by ``speed * lag`` (constant velocity, the filter's own
@@ -10,16 +10,44 @@ from __future__ import annotations
 
 import numpy as np
 
-from i24_track.iou import candidate_pairs, intervals, pair_iou
+from i24_track.iou import (
+    dense_overlap_pairs,
+    expand_ranges,
+    intervals,
+    overlap_pairs,
+    pair_iou,
+    use_dense,
+)
 
 __all__ = ["gated_costs"]
+
+
+def _points_within(lo: np.ndarray, hi: np.ndarray, points: np.ndarray, lo_group: np.ndarray,
+                   point_group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j) with ``lo[i] < points[j] < hi[i]`` of one group, in no particular
+    order (from the full grid where it is small)."""
+    if len(lo) == 0 or len(points) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    if use_dense(len(lo), len(points)):
+        mask = (lo[:, None] < points[None, :]) & (points[None, :] < hi[:, None])
+        mask &= lo_group[:, None] == point_group[None, :]
+        i, j = np.nonzero(mask)
+        return i.astype(np.int64), j.astype(np.int64)
+    order = np.argsort(points, kind="stable")
+    sorted_points = points[order]
+    start = np.searchsorted(sorted_points, lo, side="right")
+    i, pos = expand_ranges(start, np.maximum(np.searchsorted(sorted_points, hi, side="left")
+                                             - start, 0))
+    j = order[pos]
+    ok = lo_group[i] == point_group[j]
+    return i[ok], j[ok]
 
 
 def gated_costs(tracks: tuple[np.ndarray, ...], boxes: tuple[np.ndarray, ...], metric: str,
                 max_distance: float, min_iou: float, speed: np.ndarray | None = None,
                 lag_s: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Allowed pairs (i, j) and their costs.
+    """Allowed pairs (i, j) and their costs, in no particular order.
 
     Args:
         tracks, boxes: ``(x, y, length, width, direction)`` arrays of each side (ft).
@@ -28,25 +56,27 @@ def gated_costs(tracks: tuple[np.ndarray, ...], boxes: tuple[np.ndarray, ...], m
     """
     tx, ty, tl, tw, td = (np.asarray(a, np.float64) for a in tracks)
     bx, by, bl, bw, bd = (np.asarray(a, np.float64) for a in boxes)
-    if speed is None or lag_s is None or not np.any(lag_s):
-        speed, lag_s, reach = np.zeros(len(tx)), np.zeros(len(bx)), 0.0
-    else:
+    lagged = speed is not None and lag_s is not None and bool(np.any(lag_s))
+    if lagged:
         speed, lag_s = np.asarray(speed, np.float64), np.asarray(lag_s, np.float64)
         reach = float(np.abs(speed).max(initial=0.0) * lag_s.max(initial=0.0))
+    else:
+        reach = 0.0
     if metric == "l2":
         # Distance between footprint centres: unlike the back-bottom-centre it does not jump
         # when a camera misjudges a length (a truncated or far box).
         tc, bc = tx + 0.5 * td * tl, bx + 0.5 * bd * bl
-        i, j = candidate_pairs(tc - max_distance - reach, tc + max_distance + reach, bc, bc)
-        cost = np.hypot(tc[i] - speed[i] * lag_s[j] - bc[j], ty[i] - by[j])
+        i, j = _points_within(tc - max_distance - reach, tc + max_distance + reach, bc, td, bd)
+        dx = tc[i] - speed[i] * lag_s[j] - bc[j] if lagged else tc[i] - bc[j]
+        cost = np.hypot(dx, ty[i] - by[j])
         ok = cost <= max_distance
     else:
         t_iv, b_iv = intervals(tx, ty, tl, tw, td), intervals(bx, by, bl, bw, bd)
-        i, j = candidate_pairs(t_iv[0] - reach, t_iv[1] + reach, b_iv[0], b_iv[1])
-        shift = speed[i] * lag_s[j]
+        pairs = dense_overlap_pairs if use_dense(len(tx), len(bx)) else overlap_pairs
+        i, j = pairs(t_iv[0] - reach, t_iv[1] + reach, b_iv[0], b_iv[1], td, bd)
+        shift = speed[i] * lag_s[j] if lagged else 0.0
         moved = (t_iv[0][i] - shift, t_iv[1][i] - shift, t_iv[2][i], t_iv[3][i])
         iou = pair_iou(moved, tuple(v[j] for v in b_iv))
         cost = 1.0 - iou
         ok = (iou >= min_iou) & (iou > 0)
-    ok &= td[i] == bd[j]
     return i[ok], j[ok], cost[ok]

@@ -49,11 +49,11 @@ def fuse_boxes(step: Step, config: TrackerConfig, dropped: dict[str, int]) -> St
     drop("nonfinite", (~finite).sum())
     drop("bad_size", (finite & ~sized).sum())
     drop("low_confidence", (finite & sized & ~confident).sum())
-    step = step.select(finite & sized & confident)
-    b = step.boxes
-    keep = nms(b.x, b.y, b.length, b.width, b.direction, b.confidences, config.nms_iou)
-    drop("merged_by_nms", len(b) - len(keep))
-    return step.select(keep)
+    good = np.flatnonzero(finite & sized & confident)
+    keep = nms(b.x[good], b.y[good], b.length[good], b.width[good], b.direction[good],
+               b.confidences[good], config.nms_iou)
+    drop("merged_by_nms", len(good) - len(keep))
+    return step.select(good[keep])
 
 
 def _footprints(b: RoadwayBoxesArray, index: np.ndarray) -> births.Footprints:
@@ -61,7 +61,17 @@ def _footprints(b: RoadwayBoxesArray, index: np.ndarray) -> births.Footprints:
 
 
 def _measurements(b: RoadwayBoxesArray, index: np.ndarray) -> np.ndarray:
-    return np.column_stack([b.x, b.y, b.length, b.width, b.height])[index]
+    return np.column_stack([b.x[index], b.y[index], b.length[index], b.width[index],
+                            b.height[index]])
+
+
+def _without(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """``np.setdiff1d(a, b)`` for indices in ``[0, n)`` (``a`` sorted and unique), by a
+    mask instead of sorting."""
+    mask = np.zeros(n, bool)
+    mask[a] = True
+    mask[b] = False
+    return np.flatnonzero(mask)
 
 
 class KalmanTracker:
@@ -133,9 +143,10 @@ class KalmanTracker:
     def match(self, step: Step) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(matched tracks, their boxes, boxes left to start tracks)."""
         b, cfg = step.boxes, self.config
+        n_t, n_b = len(self.hits), len(b)
         confirmed = np.flatnonzero(self.hits >= cfg.min_hits)
         tentative = np.flatnonzero(self.hits < cfg.min_hits)
-        every = np.arange(len(b))
+        every = np.arange(n_b)
         if cfg.association == "byte":
             high = np.flatnonzero(b.confidences >= cfg.high)
             low = np.flatnonzero((b.confidences < cfg.high) & (b.confidences > cfg.low))
@@ -143,18 +154,18 @@ class KalmanTracker:
             # low boxes only continue tracks that were tracked (matched) in the last step,
             # as ByteTrack's r_tracked_stracks: a lost track is not revived by a weak box
             tracked = confirmed[self.last_step[confirmed] == self.steps - 1]
-            t2, d2 = self.associate(np.setdiff1d(tracked, t1), step, low)
-            left_high = np.setdiff1d(high, d1)
+            t2, d2 = self.associate(_without(tracked, t1, n_t), step, low)
+            left_high = _without(high, d1, n_b)
             t3, d3 = self.associate(tentative, step, left_high)
-            left_high = np.setdiff1d(left_high, d3)
-            t4, d4 = self.associate(np.setdiff1d(confirmed, np.concatenate([t1, t2])), step,
+            left_high = _without(left_high, d3, n_b)
+            t4, d4 = self.associate(_without(confirmed, np.concatenate([t1, t2]), n_t), step,
                                     left_high if cfg.overlap_match else _EMPTY, overlap=True)
             return (np.concatenate([t1, t2, t3, t4]), np.concatenate([d1, d2, d3, d4]),
-                    np.setdiff1d(left_high, d4))
+                    _without(left_high, d4, n_b))
         t1, d1 = self.associate(confirmed, step, every)
-        t2, d2 = self.associate(tentative, step, np.setdiff1d(every, d1))
+        t2, d2 = self.associate(tentative, step, _without(every, d1, n_b))
         matched_d = np.concatenate([d1, d2])
-        return np.concatenate([t1, t2]), matched_d, np.setdiff1d(every, matched_d)
+        return np.concatenate([t1, t2]), matched_d, _without(every, matched_d, n_b)
 
     def apply(self, t: np.ndarray, d: np.ndarray, step: Step) -> None:
         """Tracks ``t`` predicted to their boxes' stamps and updated with boxes ``d`` (or
@@ -277,10 +288,13 @@ class KalmanTracker:
         x = self.bank.x[sel]
         status = np.where(self.last_step[sel] == self.steps, TrackStatus.CONFIRMED,
                           TrackStatus.LOST)
-        return TracksArray(stamp_ns=stamp, ids=self.track_ids[sel].astype(np.uint64),
-                           x=x[:, 0], y=x[:, 1], length=x[:, 2], width=x[:, 3], height=x[:, 4],
-                           speed=x[:, 5], direction=self.direction[sel], classes=self.cls[sel],
-                           confidences=self.conf[sel], status=status)
+        f32 = np.float32   # the container's dtypes, each column a fresh array
+        return TracksArray.trusted(
+            stamp_ns=stamp, ids=self.track_ids[sel].astype(np.uint64), x=x[:, 0].copy(),
+            y=x[:, 1].astype(f32), length=x[:, 2].astype(f32), width=x[:, 3].astype(f32),
+            height=x[:, 4].astype(f32), speed=x[:, 5].astype(f32),
+            direction=self.direction[sel].astype(np.int8), classes=self.cls[sel].astype(np.uint8),
+            confidences=self.conf[sel].astype(f32), status=status.astype(np.uint8))
 
     def finish(self) -> list[Trajectory]:
         """End every track: the confirmed ones' trajectories with >= ``min_length`` states,
