@@ -57,12 +57,14 @@ class TimeSpaceRaster:
             value: np.ndarray | None = None) -> None:
         """Points (each (N,)): stamps ns, roadway x ft, direction +-1, optional value
         (buffered: binned a few million points at a time)."""
-        stamps = np.asarray(stamps_ns, np.int64)
-        col = ((stamps - self.t0_ns) / 1e9 / self.dt_s).astype(np.int64)
-        row = ((np.asarray(x, np.float64) - self.x_range[0]) / self.dx_ft)
+        t = (np.asarray(stamps_ns, np.int64) - self.t0_ns) / 1e9
+        x = np.asarray(x, np.float64)
+        col = np.floor(t / self.dt_s).astype(np.int64)
+        row = np.floor((x - self.x_range[0]) / self.dx_ft).astype(np.int64)
         shape = self._counts[1].shape
-        ok = (col >= 0) & (col < shape[1]) & (row >= 0) & (row < shape[0])
-        flat = np.where(ok, row.astype(np.int64) * shape[1] + col, -1)
+        ok = ((t >= 0) & (t < self.duration_s) & (x >= self.x_range[0]) & (x < self.x_range[1])
+              & (col < shape[1]) & (row < shape[0]))
+        flat = np.where(ok, row * shape[1] + col, -1)
         values = None if value is None else np.asarray(value, np.float64)
         self._buffer.append((flat, np.asarray(direction), values))
         self._buffered += len(flat)

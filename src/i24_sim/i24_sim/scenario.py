@@ -347,6 +347,15 @@ class Scenario:
         for part in (self.road, self.traffic, self.drift, self.render, self.detections,
                      self.gps, self.artifacts, self.output):
             part.validate()
+        step = self.traffic.sumo_step_s or 1.0 / self.fps
+        per_step = round(step * self.fps)
+        if per_step < 1 or abs(per_step - step * self.fps) > 1e-9:
+            raise ScenarioError(f"traffic.sumo_step_s: {step:g} s is not a whole number of "
+                                f"frames at {self.fps:g} fps")
+        block = round(self.output.block_s * self.fps)
+        if self.detections.occlusion == "boxes" and (block < 1 or block % per_step):
+            raise ScenarioError(f"output.block_s: {self.output.block_s:g} s is not a whole "
+                                f"number of SUMO steps ({step:g} s)")
         if self.detections.occlusion == "boxes" and self.render.enabled:
             raise ScenarioError("detections.occlusion: boxes makes detections only; set "
                                 "render.enabled: false")

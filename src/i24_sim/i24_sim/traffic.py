@@ -167,7 +167,9 @@ def _write_routes(folder: Path, scenario: Scenario,
 def simulate_traffic(scenario: Scenario, site: Site, seed: int,
                      progress: bool = True) -> tuple[Trajectories, TrafficStats]:
     """Run SUMO for warm-up + duration at 1/fps steps; return the recorded truth."""
-    blocks = traffic_blocks(scenario, site, seed, scenario.n_frames, progress)
+    _, per_step = sumo_step(scenario)
+    whole = -(-scenario.n_frames // per_step) * per_step     # whole SUMO steps
+    blocks = traffic_blocks(scenario, site, seed, whole, progress)
     parts = []
     while True:
         try:
@@ -284,8 +286,10 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
     warm = int(round(cfg.warmup_s / step))
     samples = (scenario.n_frames - 1) // per_step + 1 + int((scenario.n_frames - 1) % per_step > 0)
     total = warm + samples
+    neck_end = warm + int(round((cfg.bottleneck_start_s + cfg.bottleneck_duration_s) / step))
     neck_start = max(0, warm + int(round(cfg.bottleneck_start_s / step)))
-    neck_end = neck_start + int(round(cfg.bottleneck_duration_s / step))
+    if neck_end <= neck_start:      # over before SUMO starts, or of no duration: never
+        neck_start = neck_end = -1
     free_speed = cfg.speed_limit_mph * MPH_TO_MPS
     edge_offset_ft = {}
     for d in part.directions:

@@ -16,6 +16,7 @@ import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader
+from i24_msgs_py.cdr import image_boxes_columns
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import GPS_TOPIC, ROADWAY_BOXES_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
 
@@ -127,9 +128,11 @@ def detections_time_range(path: str | Path) -> tuple[int, int]:
         if span:
             return int(span[0]), int(span[1])
     reader = BagReader(path)
-    topics = [t for t in reader.topics()
-              if (t.endswith("/boxes_image") and "/truth/" not in t) or t == ROADWAY_BOXES_TOPIC]
-    stamps = [boxes.stamp_ns for _, boxes in reader.arrays(topics) if len(boxes)]
+    image = [t for t in reader.topics() if t.endswith("/boxes_image") and "/truth/" not in t]
+    stamps = [s for s, _, _, cls, _ in (image_boxes_columns(m.data)
+                                        for m in reader.messages(image)) if len(cls)]
+    stamps += [boxes.stamp_ns for _, boxes in reader.arrays([ROADWAY_BOXES_TOPIC])
+               if len(boxes)]
     if not stamps:
         raise I24Error(f"{path}: no detections (per-camera boxes_image or "
                        f"{ROADWAY_BOXES_TOPIC}) to take the scored time range from")
