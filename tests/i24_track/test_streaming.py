@@ -10,10 +10,13 @@ import pytest
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
 from i24_msgs_py.bag import BagReader
-from i24_msgs_py.topics import boxes_topic
+from i24_msgs_py.topics import TRACKS_TOPIC, TRUTH_TOPIC, boxes_topic
 from i24_track.batch import run_tracker, track_to_bags
 from i24_track.eval_inputs import load_tracks
+from i24_track.eval_stream import frame_pairs, stream_frames, stream_size_table, stream_time_range
+from i24_track.evaluate import score_tracks, stream_evaluation
 from i24_track.frame_stream import REJOIN_S, FrameStream
+from i24_track.metrics.sizes import median_size_table
 from i24_track.projection import ProjectionStats, TimedCalibration, project_image_frames
 from i24_track.step import group_steps
 from i24_track.stream_steps import stream_image_steps
@@ -89,3 +92,28 @@ def test_lockstep_trackers_write_their_bags(default_run, tmp_path):
         assert all(np.array_equal(a.x, b.x) for a, b in zip(written, alone, strict=True))
         assert runs[n].boxes == sum(len(s) for s in default_run.frames)
         assert runs[n].ids == len({int(i) for f in alone for i in f.ids})
+
+
+@pytest.mark.parametrize("chunk", [7, 3000])
+def test_one_pass_median_sizes_equal_the_whole_sequence(default_run, chunk):
+    tracks = to_frames(run_tracker(make_tracker("sort"), default_run.frames),
+                       [s.stamp_ns for s in default_run.frames])
+    table = stream_size_table(iter(tracks), chunk=chunk)
+    reference = median_size_table(tracks)
+    np.testing.assert_array_equal(table.ids, reference.ids)
+    for name in ("length", "width", "height"):
+        np.testing.assert_array_equal(getattr(table, name), getattr(reference, name))
+
+
+def test_streamed_evaluation_of_bags_equals_the_lists(default_run, tmp_path):
+    out = tmp_path / "sort"
+    track_to_bags({"sort": make_tracker("sort")}, default_run.frames, {"sort": out})
+    tracks = load_tracks(out).frames
+    span = (default_run.truth[0].stamp_ns, default_run.truth[-1].stamp_ns)
+    pairs = frame_pairs(lambda: stream_frames(default_run.bag, TRUTH_TOPIC, check=False),
+                        lambda: stream_frames(out, TRACKS_TOPIC), span)
+    streamed = stream_evaluation(pairs, default_run.covered,
+                                 tracker_sizes=stream_size_table(stream_frames(
+                                     out, TRACKS_TOPIC))).scores
+    assert streamed == score_tracks(default_run.truth, tracks, default_run.covered)
+    assert stream_time_range(default_run.bag, TRUTH_TOPIC) == span

@@ -25,7 +25,7 @@ from i24_track.metrics.sizes import SIZES, SizeTable
 __all__ = ["frame_pairs", "stream_frames", "stream_size_table", "stream_time_range"]
 
 #: Frames gathered before the finished tracks' medians are taken.
-_CHUNK_FRAMES = 600
+_CHUNK_FRAMES = 3000
 
 FramePairs = Callable[[], Iterator[tuple[TracksArray, TracksArray | None]]]
 
