@@ -30,7 +30,7 @@ render:
 detections:
   occlusion: boxes
 gps:
-  instrumented_fraction: 0.02     # ~270 instrumented passes in the hour
+  instrumented_fraction: 0.026    # ~270 of the hour's ~10,400 vehicles (0.02 gave 210)
 artifacts:
   missing_poles: ["25"]
   undefined_sides: [P01-P07_EB]
