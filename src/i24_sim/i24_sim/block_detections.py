@@ -14,6 +14,7 @@ import numpy as np
 
 from i24_msgs_py.classes import NUM_CLASSES
 from i24_sim.block_views import BlockView
+from i24_sim.detector_model import detect_and_jitter
 from i24_sim.scenario import DetectionConfig
 
 __all__ = ["BlockDetections", "simulate_block_detections"]
@@ -50,16 +51,8 @@ def simulate_block_detections(view: BlockView, classes: np.ndarray, cfg: Detecti
                               ) -> BlockDetections:
     """Detections of one camera over a block from its truth boxes (``classes``: (M,) their
     true class ids)."""
-    m = len(view)
-    far = np.clip(view.range_ft / cfg.far_range_ft, 0.0, 1.0)
-    hidden = 1.0 - view.visible
-    p_miss = np.clip(cfg.miss_rate + cfg.far_miss_rate * far**2
-                     + cfg.occluded_miss_rate * hidden**2, 0.0, 1.0)
-    keep = (rng.random(m) >= p_miss) & (view.visible >= cfg.min_visible_fraction)
-    sigma = cfg.corner_noise_px * (1.0 + 2.0 * hidden[keep])
-    base = view.corners[keep]
-    corners = (base + rng.standard_normal((len(base), 1, 2)) * sigma[:, None, None]
-               + rng.standard_normal(base.shape) * sigma[:, None, None] * 0.5)
+    far, hidden, keep, corners = detect_and_jitter(view.range_ft, view.visible, view.corners,
+                                                   cfg, rng)
     cls = classes[keep].astype(np.uint8)
     confuse = rng.random(len(cls)) < cfg.class_confusion
     cls = np.where(confuse, rng.integers(0, NUM_CLASSES, len(cls)), cls).astype(np.uint8)

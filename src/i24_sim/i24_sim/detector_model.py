@@ -14,7 +14,7 @@ from i24_msgs_py.classes import NUM_CLASSES
 from i24_sim.scenario import DetectionConfig
 from i24_sim.views import CameraView
 
-__all__ = ["simulate_detections"]
+__all__ = ["detect_and_jitter", "simulate_detections"]
 
 
 def simulate_detections(view: CameraView, classes: np.ndarray, cfg: DetectionConfig,
@@ -28,16 +28,8 @@ def simulate_detections(view: CameraView, classes: np.ndarray, cfg: DetectionCon
     Returns:
         corners (K, 8, 2) px, classes (K,) uint8, confidences (K,) float32.
     """
-    m = len(view.rows)
-    far = np.clip(view.range_ft / cfg.far_range_ft, 0.0, 1.0)
-    hidden = 1.0 - view.visible
-    p_miss = np.clip(cfg.miss_rate + cfg.far_miss_rate * far**2
-                     + cfg.occluded_miss_rate * hidden**2, 0.0, 1.0)
-    keep = (rng.random(m) >= p_miss) & (view.visible >= cfg.min_visible_fraction)
-    sigma = cfg.corner_noise_px * (1.0 + 2.0 * hidden[keep])
-    base = view.corners[keep]
-    shift = rng.standard_normal((len(base), 1, 2)) * sigma[:, None, None]
-    corners = base + shift + rng.standard_normal(base.shape) * sigma[:, None, None] * 0.5
+    far, hidden, keep, corners = detect_and_jitter(view.range_ft, view.visible, view.corners,
+                                                   cfg, rng)
     cls = classes[keep].astype(np.uint8).copy()
     confuse = rng.random(len(cls)) < cfg.class_confusion
     cls[confuse] = rng.integers(0, NUM_CLASSES, confuse.sum())
@@ -52,6 +44,23 @@ def simulate_detections(view: CameraView, classes: np.ndarray, cfg: DetectionCon
     out_cls = np.concatenate([cls, cls[dup], rng.integers(0, NUM_CLASSES, n_fp)])
     out_conf = np.concatenate([conf, conf[dup] * 0.6, rng.uniform(0.05, 0.4, n_fp)])
     return out_corners, out_cls.astype(np.uint8), out_conf.astype(np.float32)
+
+
+def detect_and_jitter(range_ft: np.ndarray, visible: np.ndarray, truth_corners: np.ndarray,
+                      cfg: DetectionConfig, rng: np.random.Generator
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Which of M truth boxes are detected (misses rise with range and occlusion) and their
+    jittered corners: ``(far (M,), hidden (M,), kept (M,) bool, corners (K, 8, 2))``."""
+    far = np.clip(range_ft / cfg.far_range_ft, 0.0, 1.0)
+    hidden = 1.0 - visible
+    p_miss = np.clip(cfg.miss_rate + cfg.far_miss_rate * far**2
+                     + cfg.occluded_miss_rate * hidden**2, 0.0, 1.0)
+    keep = (rng.random(len(visible)) >= p_miss) & (visible >= cfg.min_visible_fraction)
+    sigma = cfg.corner_noise_px * (1.0 + 2.0 * hidden[keep])
+    base = truth_corners[keep]
+    shift = rng.standard_normal((len(base), 1, 2)) * sigma[:, None, None]
+    corners = base + shift + rng.standard_normal(base.shape) * sigma[:, None, None] * 0.5
+    return far, hidden, keep, corners
 
 
 def _false_positives(view: CameraView, n: int, rng: np.random.Generator,
