@@ -20,7 +20,7 @@ from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cdr import decode_tracks
 from i24_msgs_py.errors import FieldError, I24Error
 from i24_track.eval_inputs import check_frame
-from i24_track.metrics.sizes import SIZES, SizeTable
+from i24_track.metrics.sizes import SIZES, SizeTable, group_ids, sorted_within
 
 __all__ = ["frame_pairs", "stream_frames", "stream_size_table", "stream_time_range"]
 
@@ -152,11 +152,11 @@ def _group_medians(ids: np.ndarray, values: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per distinct id: the median of each column of ``values`` (float32, as float64: the
     mean of the two middle values) and the count."""
-    uniq, inverse, counts = np.unique(ids, return_inverse=True, return_counts=True)
+    uniq, inverse = group_ids(ids)
+    counts = np.bincount(inverse, minlength=len(uniq))
     starts = np.cumsum(counts) - counts
     med = np.zeros((len(uniq), values.shape[1]))
     for c in range(values.shape[1]):
-        v = values[:, c].astype(np.float64)
-        ordered = v[np.lexsort((v, inverse))]
+        ordered = sorted_within(values[:, c].astype(np.float32), inverse)
         med[:, c] = 0.5 * (ordered[starts + (counts - 1) // 2] + ordered[starts + counts // 2])
-    return uniq, med, counts
+    return uniq.astype(np.int64), med, counts

@@ -12,7 +12,7 @@ import numpy as np
 from i24_msgs_py.arrays import TracksArray
 from i24_track.metrics.keyed import DIRECT_IDS
 
-__all__ = ["SIZES", "SizeTable", "median_size_table"]
+__all__ = ["SIZES", "SizeTable", "group_ids", "median_size_table", "sorted_within"]
 
 #: The size fields of a TracksArray.
 SIZES = ("length", "width", "height")
@@ -61,7 +61,7 @@ class SizeTable:
         return {name: getattr(self, name)[k].astype(np.float32) for name in names}
 
 
-def _group_ids(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def group_ids(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``np.unique(ids, return_inverse=True)``, by a table when the ids are small."""
     if len(ids) and ids.min() >= 0 and ids.max() < DIRECT_IDS:
         present = np.bincount(ids) > 0
@@ -70,7 +70,7 @@ def _group_ids(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.unique(ids, return_inverse=True)
 
 
-def _sorted_within(values: np.ndarray, group: np.ndarray) -> np.ndarray:
+def sorted_within(values: np.ndarray, group: np.ndarray) -> np.ndarray:
     """float32 ``values`` sorted by (group, value), as float64: one sort of 64-bit keys
     (group, order-preserving bits of the value) where every value is finite and non-zero
     (else, where -0.0 == 0.0 and NaN last matter, a lexsort)."""
@@ -91,12 +91,12 @@ def median_size_table(frames: Iterable[TracksArray]) -> SizeTable:
         for k, v in parts.items():
             v.append(getattr(f, k))
     ids = np.concatenate([np.zeros(0, np.uint64), *parts["ids"]]).astype(np.int64)
-    uniq, inverse = _group_ids(ids)
+    uniq, inverse = group_ids(ids)
     counts = np.bincount(inverse, minlength=len(uniq))
     starts = np.cumsum(counts) - counts
     medians = {}
     for name in SIZES:
-        values = _sorted_within(np.concatenate([np.zeros(0, np.float32), *parts[name]])
+        values = sorted_within(np.concatenate([np.zeros(0, np.float32), *parts[name]])
                                 .astype(np.float32), inverse)
         medians[name] = 0.5 * (values[starts + (counts - 1) // 2] + values[starts + counts // 2])
     return SizeTable(uniq.astype(np.int64), **medians)
