@@ -81,6 +81,7 @@ class _BlockTask:
     """One group of cameras over one block (what a pool worker needs, nothing shared)."""
 
     block: int
+    frame0: int                        # the block's first frame
     stamps: np.ndarray                 # (F,) ns of the block's frames
     times: np.ndarray                  # (F,) s since the start
     traj: Trajectories
@@ -120,7 +121,7 @@ def _run_task(task: _BlockTask) -> list[_CameraBlock]:
     corners, _ = roadway_to_state_corners(traj.x[near], traj.y[near], traj.length[near],
                                           traj.width[near], traj.height[near],
                                           traj.direction[near], task.roadway)
-    frame = traj.frame[near] - traj.frame[0] if len(traj) else near
+    frame = traj.frame[near] - task.frame0          # (N,) frame within the block
     out = []
     x_near, d_near = traj.x[near], traj.direction[near]
     for ci, cam in task.cameras:
@@ -267,7 +268,7 @@ def generate_corridor(scenario: Scenario, seed: int, out: Path,
             frames = frame0 + np.arange(n)
             stamps = start_ns + np.round(frames * _NS / scenario.fps).astype(np.int64)
             futures = [pool.submit(_run_task, _BlockTask(
-                block, stamps, frames / scenario.fps, traj, group, site.roadway, drift,
+                block, frame0, stamps, frames / scenario.fps, traj, group, site.roadway, drift,
                 scenario.detections, scenario.artifacts.masked_regions, cfg.image_truth, seed))
                 for group in groups]
             pending.append((traj, stamps, frame0, futures))
