@@ -113,16 +113,20 @@ class FrameStream:
         if final:
             return kept & long_enough, np.zeros(len(ids), bool)
         confirmed = np.isin(ids, np.fromiter(self._confirmed, np.int64, len(self._confirmed)))
-        recent = ~is_open & (now - self._closed_ns < self.rejoin_ns)
+        recent = self._recently_closed(now)
         usable = kept & long_enough & (confirmed | ~is_open)
         wait = ~usable & kept & (is_open | recent)
         return usable, wait
+
+    def _recently_closed(self, now: int) -> np.ndarray:
+        """Per segment: closed less than ``rejoin_s`` ago (its id may still come back)."""
+        return ~self.log.segment_open & (now - self._closed_ns < self.rejoin_ns)
 
     def _horizon(self, now: int, usable: np.ndarray, wait: np.ndarray) -> int:
         """The newest stamp whose frame nothing can change any more (inclusive)."""
         seen = self._count > 0
         is_open = self.log.segment_open
-        recent = ~is_open & (now - self._closed_ns < self.rejoin_ns)
+        recent = self._recently_closed(now)
         limits = np.concatenate([self._first[wait & seen] - 1,
                                  self._last[usable & (is_open | recent) & seen], [now - 1]])
         return int(limits.min())
