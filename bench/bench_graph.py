@@ -1,24 +1,34 @@
-"""Benchmark: how many cameras the streaming graph sustains in real time (figures).
+"""Benchmark: how many cameras the live graph carries in real time (figures and a plot).
 
-For N cameras (built-in geometry, 3 per pole) it starts the homography server, the roadway
-projector and the tracker as separate processes, publishes every camera's ImageBoxes (~20
-boxes) at 10 fps stamped with the current time for ``--seconds``, and measures loss
-(roadway messages received vs sent) and the latency from frame stamp to track publication
-(p50 / p99).
-Target (issue 6): >= 24 cameras with zero loss and p99 <= 250 ms.
+For N cameras of the built-in road (3 per pole, ``i24_sim.camera_load``) it starts the
+graph's nodes (homography server, roadway projector, tracker) with ``i24-launch``, either
+one process per node (``processes``) or all in one (``compose``); a load generator process
+publishes every camera's ImageBoxes (~20 boxes) at 10 fps, stamped with the current time,
+for ``--seconds``.  It reports, per mode and N:
 
-    .venv/bin/python bench/bench_graph.py [--cameras 8 16 24 32] [--seconds 10]
+- loss: camera frames that did not reach the tracker (its ``messages_in``), plus the
+  messages it dropped as late, and track steps missing (one per frame stamp);
+- latency from frame stamp to track publication, p50 / p99 (received by this process);
+- CPU per graph process over the run (% of one core, from ``/proc``) and the generator's
+  own CPU, reported apart.
+
+Target (issue 16): 294 cameras, zero loss, p99 <= 250 ms, sustained 60 s on 2 cores.
+
+    .venv/bin/python bench/bench_graph.py --cameras 24 96 192 294 --seconds 60 \\
+        --modes processes compose --plot out/bench_graph.png --json out/bench_graph.json
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import json
 import os
+import struct
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -26,116 +36,312 @@ import numpy as np
 BIN = Path(sys.executable).parent
 FPS = 10.0
 BOXES = 20
+MODES = ("processes", "compose")
+_TAIL_S = 3.0          # after the last frame: let the graph drain, diagnostics arrive
+_READY_TIMEOUT_S = 90.0
+_TICK = os.sysconf("SC_CLK_TCK")
 
 
-def make_calibration(n_cameras: int, folder: Path) -> dict[str, np.ndarray]:
-    """A built-in site with enough poles; returns one frame of corners per camera."""
-    from i24_calib.calibration import Calibration, CameraSide
-    from i24_msgs_py.classes import MEAN_SIZE_FT
-    from i24_sim.drift import DriftModel, reference_calibration
-    from i24_sim.geometry import builtin_site
-    from i24_sim.scenario import load_scenario
+@dataclass
+class Result:
+    mode: str
+    cameras: int
+    frames: int
+    sent: int
+    lost: int
+    late: int
+    steps_missing: int
+    p50_ms: float
+    p99_ms: float
+    cpu: dict[str, float]          # graph process -> % of one core over the run
+    generator_cpu: float           # % of one core
 
-    poles = math.ceil(n_cameras / 3)
-    scenario = load_scenario(road={"poles": poles, "length_ft": 600.0 * poles + 2400.0})
-    site = builtin_site(scenario.road)
-    drift = DriftModel(site, scenario.drift, 0)
-    ref = reference_calibration(site, drift, 0.5, 0)
-    sides, frames = {}, {}
-    rng = np.random.default_rng(0)
-    for cam in site.cameras[:n_cameras]:
-        for d, ext in cam.extent.items():
-            if (cam.camera_id, d) in ref:
-                side = CameraSide(cam.camera_id, d, *ref[(cam.camera_id, d)], ext)
-                sides[side.name] = side
-    cal = Calibration(site.roadway, sides, dict(MEAN_SIZE_FT))
-    cal.save(folder)
-    for cam in site.cameras[:n_cameras]:
-        x0, x1, _, _ = cam.extent[1]
-        corners, ok = cal.roadway_to_image(
-            cam.camera_id, 1, rng.uniform(x0, x1 - 20, BOXES), rng.choice([18, 30, 42, 54], BOXES),
-            np.full(BOXES, 15.0), np.full(BOXES, 6.0), np.full(BOXES, 5.0), np.ones(BOXES))
-        frames[cam.camera_id] = corners
-    return frames
+    @property
+    def holds(self) -> bool:
+        return self.lost == 0 and self.late == 0 and self.steps_missing == 0 and \
+            self.p99_ms <= 250.0
 
 
-def run(n_cameras: int, seconds: float) -> tuple[int, int, float, float]:
+# -- the graph -------------------------------------------------------------------------
+
+def write_launch(folder: Path, cameras: list[str], executor: str) -> Path:
+    """A launch file of the graph's nodes for ``cameras`` (calibration in folder/cal)."""
+    cal = folder / "cal"
+    text = f"""launch:
+  - node:
+      exec: i24-homography-server
+      name: homography_server
+      param:
+        - {{name: calibration, value: {cal}}}
+        - {{name: executor, value: {executor}}}
+  - node:
+      exec: i24-roadway-projector
+      name: roadway_projector
+      param:
+        - {{name: calibration, value: {cal}}}
+        - {{name: cameras, value: [{', '.join(cameras)}]}}
+        - {{name: executor, value: {executor}}}
+  - node:
+      exec: i24-tracker
+      name: tracker
+      param:
+        - {{name: expected_cameras, value: {len(cameras)}}}
+        - {{name: executor, value: {executor}}}
+"""
+    path = folder / "graph.launch.yaml"
+    path.write_text(text)
+    return path
+
+
+def descendants(pid: int) -> list[int]:
+    """``pid`` and every process below it (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo += children.get(p, [])
+    return out
+
+
+def cpu_seconds(pids: list[int]) -> dict[int, float]:
+    """utime + stime (s) of each live process."""
+    out = {}
+    for pid in pids:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            out[pid] = (int(fields[11]) + int(fields[12])) / _TICK
+        except (OSError, IndexError, ValueError):
+            pass
+    return out
+
+
+def process_name(pid: int) -> str:
+    try:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    except OSError:
+        return str(pid)
+    names = [Path(a.decode()).name for a in argv if a.decode().startswith(str(BIN))]
+    return names[-1] if names else Path(argv[0].decode()).name
+
+
+# -- the load generator ------------------------------------------------------------------
+
+def generate(folder: Path, seconds: float) -> None:
+    """The generator process: publish every camera's frame at FPS (raw CDR, stamp patched),
+    print one JSON line with what it sent and its CPU."""
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
 
-    from i24_msgs.msg import ImageBoxes, RoadwayBoxes, Tracks
-    from i24_msgs_py.arrays import ImageBoxesArray
-    from i24_msgs_py.convert import stamp_to_ns, to_msg
+    from i24_msgs.msg import ImageBoxes
+    from i24_msgs_py.cdr import encode_image_boxes_columns
+    from i24_msgs_py.nodes.executors import make_executor
     from i24_msgs_py.topics import QosKind, boxes_topic, qos_profile
 
-    with tempfile.TemporaryDirectory() as tmp:
-        frames = make_calibration(n_cameras, Path(tmp) / "cal")
-        cams = sorted(frames)
-        procs = [subprocess.Popen([str(BIN / "i24-homography-server"), "--ros-args", "-p",
-                                   f"calibration:={tmp}/cal"], env=os.environ),
-                 subprocess.Popen([str(BIN / "i24-roadway-projector"), "--ros-args", "-p",
-                                   f"calibration:={tmp}/cal", "-p",
-                                   f"cameras:=[{','.join(cams)}]"], env=os.environ),
-                 subprocess.Popen([str(BIN / "i24-tracker"), "--ros-args", "-p",
-                                   f"expected_cameras:={len(cams)}"], env=os.environ)]
+    load = np.load(folder / "frames.npz")
+    cams = sorted(k for k in load.files if k != "classes")
+    classes = load["classes"]
+    rclpy.init()
+    node = rclpy.create_node("bench_graph_generator")
+    qos = qos_profile(QosKind.STREAM)
+    pubs = [node.create_publisher(ImageBoxes, boxes_topic(c), qos) for c in cams]
+    frames = [bytearray(encode_image_boxes_columns(0, c, load[c], classes,
+                                                   np.full(len(classes), 0.9)))
+              for c in cams]
+    executor = make_executor("events")
+    executor.add_node(node)
+    deadline = time.monotonic() + _READY_TIMEOUT_S
+    while time.monotonic() < deadline and not all(p.get_subscription_count() for p in pubs):
+        executor.spin_once(timeout_sec=0.05)
+    time.sleep(1.0)
+    print("start", flush=True)
+    cpu0, start, sent = time.process_time(), time.monotonic(), 0
+    for k in range(int(round(seconds * FPS))):
+        wait = start + k / FPS - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        sec, nanosec = divmod(time.time_ns(), 1_000_000_000)
+        for pub, frame in zip(pubs, frames, strict=True):
+            struct.pack_into("<iI", frame, 4, sec, nanosec)
+            pub.publish(bytes(frame))
+            sent += 1
+    wall = time.monotonic() - start
+    print(json.dumps({"sent": sent, "frames": int(round(seconds * FPS)),
+                      "cpu": 100.0 * (time.process_time() - cpu0) / wall}), flush=True)
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+# -- one run ---------------------------------------------------------------------------
+
+class Sink:
+    """Receives /i24/tracks (raw: only the stamp is read) and /diagnostics."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from i24_msgs.msg import Tracks
+        from i24_msgs_py.nodes.executors import make_executor
+        from i24_msgs_py.topics import DIAGNOSTICS_TOPIC, TRACKS_TOPIC, QosKind, qos_profile
+
         rclpy.init()
-        node = rclpy.create_node("bench_graph")
-        qos = qos_profile(QosKind.STREAM)
-        pubs = {c: node.create_publisher(ImageBoxes, boxes_topic(c), qos) for c in cams}
-        received, latencies = [0], []
-        node.create_subscription(RoadwayBoxes, "/i24/roadway/boxes",
-                                 lambda m: received.__setitem__(0, received[0] + 1), qos)
-        node.create_subscription(Tracks, "/i24/tracks", lambda m: latencies.append(
-            (time.time_ns() - stamp_to_ns(m.header.stamp)) / 1e6), qos)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not all(
-                p.get_subscription_count() > 0 for p in pubs.values()):
-            executor.spin_once(timeout_sec=0.05)
-        time.sleep(1.0)
-        sent = 0
-        start = time.monotonic()
-        for k in range(int(seconds * FPS)):
-            target = start + k / FPS
-            while time.monotonic() < target:
-                executor.spin_once(timeout_sec=max(0.0, target - time.monotonic()))
-            stamp = time.time_ns()
-            for c in cams:
-                pubs[c].publish(to_msg(ImageBoxesArray(
-                    stamp_ns=stamp, camera_id=c, corners=frames[c],
-                    classes=np.zeros(BOXES), confidences=np.full(BOXES, 0.9))))
-                sent += 1
-        end = time.monotonic() + 3.0
+        self.node = rclpy.create_node("bench_graph_sink")
+        self.latencies: list[float] = []
+        self.diagnostics: dict[str, dict[str, str]] = {}
+        self.node.create_subscription(Tracks, TRACKS_TOPIC, self.on_tracks,
+                                      qos_profile(QosKind.STREAM), raw=True)
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_diag, 100)
+        self.executor = make_executor("events")
+        self.executor.add_node(self.node)
+
+    def on_tracks(self, data: bytes) -> None:
+        sec, nanosec = struct.unpack_from("<iI", data, 4)
+        self.latencies.append((time.time_ns() - sec * 1_000_000_000 - nanosec) / 1e6)
+
+    def on_diag(self, msg) -> None:
+        for status in msg.status:
+            self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
         while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        node.destroy_node()
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        import rclpy
+
+        self.executor.shutdown()
+        self.node.destroy_node()
         rclpy.shutdown()
-        for p in procs:
-            p.terminate()
-            p.wait(timeout=20)
-    lat = np.array(latencies) if latencies else np.array([np.nan])
-    return sent, received[0], float(np.percentile(lat, 50)), float(np.percentile(lat, 99))
+
+
+def run(mode: str, n_cameras: int, seconds: float, executor: str) -> Result:
+    from i24_sim.camera_load import camera_load
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        load = camera_load(n_cameras, BOXES)
+        load.calibration.save(folder / "cal")
+        np.savez(folder / "frames.npz", classes=load.classes, **load.corners)
+        launch = write_launch(folder, load.camera_ids, executor)
+        cmd = [str(BIN / "i24-launch"), str(launch)]
+        if mode == "compose":
+            cmd += ["--compose", "--executor", executor]
+        graph = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        sink = Sink()
+        gen = None
+        try:
+            deadline = time.monotonic() + _READY_TIMEOUT_S
+            while sink.node.count_publishers("/i24/tracks") == 0:
+                if time.monotonic() > deadline or graph.poll() is not None:
+                    raise RuntimeError(f"graph not up: {graph.stderr.read().decode()[-2000:]}")
+                sink.spin_for(0.1)
+            gen = subprocess.Popen([sys.executable, __file__, "--generate", str(folder),
+                                    "--seconds", str(seconds)], stdout=subprocess.PIPE,
+                                   text=True)
+            while gen.stdout.readline().strip() != "start":
+                if gen.poll() is not None:
+                    raise RuntimeError("generator failed before starting")
+            pids = descendants(graph.pid)
+            names = {pid: process_name(pid) for pid in pids}
+            cpu0, t0 = cpu_seconds(pids), time.monotonic()
+            while gen.poll() is None:
+                sink.spin_for(0.1)
+            cpu1, wall = cpu_seconds(pids), time.monotonic() - t0
+            report = json.loads(gen.stdout.read().strip().splitlines()[-1])
+            sink.spin_for(_TAIL_S)
+        finally:
+            if gen is not None and gen.poll() is None:
+                gen.kill()
+            graph.send_signal(2)
+            try:
+                graph.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                graph.kill()
+        sink.close()
+    cpu = {}
+    for pid, used in cpu1.items():
+        share = 100.0 * (used - cpu0.get(pid, 0.0)) / wall
+        if share >= 0.5:
+            cpu[names[pid]] = cpu.get(names[pid], 0.0) + round(share, 1)
+    tracker = sink.diagnostics.get("tracker", {})
+    got = int(tracker.get("messages_in", 0))
+    lat = np.array(sink.latencies) if sink.latencies else np.array([np.nan])
+    return Result(mode, n_cameras, report["frames"], report["sent"], report["sent"] - got,
+                  int(tracker.get("dropped_late", 0)),
+                  max(0, report["frames"] - len(sink.latencies)),
+                  float(np.percentile(lat, 50)), float(np.percentile(lat, 99)), cpu,
+                  round(report["cpu"], 1))
+
+
+def plot(results: list[Result], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for mode in dict.fromkeys(r.mode for r in results):
+        rows = [r for r in results if r.mode == mode]
+        ax.plot([r.cameras for r in rows], [r.p99_ms for r in rows], "o-", label=f"{mode} p99")
+        ax.plot([r.cameras for r in rows], [r.p50_ms for r in rows], "o--", alpha=0.6,
+                label=f"{mode} p50")
+    ax.axhline(250, color="grey", lw=0.8, ls=":")
+    ax.set_xlabel("cameras at 10 Hz (20 boxes a frame)")
+    ax.set_ylabel("frame stamp -> tracks (ms)")
+    ax.set_yscale("log")
+    ax.legend()
+    ax.set_title("live graph latency on this machine")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--cameras", type=int, nargs="+", default=[8, 16, 24, 32])
-    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--cameras", type=int, nargs="+", default=[24, 96, 192, 294])
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
+    parser.add_argument("--executor", default="events", choices=("events", "single", "multi"))
+    parser.add_argument("--json", type=Path)
+    parser.add_argument("--plot", type=Path)
+    parser.add_argument("--generate", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
     from i24_msgs_py.env import configure_ros_environment
 
     configure_ros_environment()
     os.environ.setdefault("ROS_DOMAIN_ID", "78")
-    print(f"{'cameras':>7} | {'sent':>6} | {'lost':>5} | {'p50 ms':>7} | {'p99 ms':>7}")
-    best = 0
-    for n in args.cameras:
-        sent, got, p50, p99 = run(n, args.seconds)
-        print(f"{n:>7} | {sent:>6} | {sent - got:>5} | {p50:>7.1f} | {p99:>7.1f}", flush=True)
-        if sent == got and p99 <= 250:
-            best = n
-    print(f"most cameras in real time with zero loss and p99 <= 250 ms: {best} "
-          "(target >= 24)")
+    if args.generate:
+        generate(args.generate, args.seconds)
+        return
+    print(f"{'mode':>9} | {'cameras':>7} | {'sent':>7} | {'lost':>5} | {'late':>4} | "
+          f"{'p50 ms':>7} | {'p99 ms':>7} | {'gen %':>5} | graph CPU % of a core", flush=True)
+    results = []
+    for mode in args.modes:
+        for n in args.cameras:
+            r = run(mode, n, args.seconds, args.executor)
+            results.append(r)
+            cpu = ", ".join(f"{k} {v:.0f}" for k, v in sorted(r.cpu.items()))
+            print(f"{mode:>9} | {n:>7} | {r.sent:>7} | {r.lost + r.steps_missing:>5} | "
+                  f"{r.late:>4} | {r.p50_ms:>7.1f} | {r.p99_ms:>7.1f} | "
+                  f"{r.generator_cpu:>5.0f} | {cpu}", flush=True)
+    for mode in args.modes:
+        best = max([r.cameras for r in results if r.mode == mode and r.holds], default=0)
+        print(f"{mode}: most cameras with zero loss and p99 <= 250 ms: {best} (target 294)")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps([asdict(r) | {"holds": r.holds} for r in results],
+                                        indent=1))
+    if args.plot:
+        plot(results, args.plot)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """The column fast paths of cdr: ImageBoxes encoded from bare arrays equals rosbags' bytes and
-reads back as bare arrays; Tracks decoded without a message object equals from_msg."""
+reads back as bare arrays; Tracks and RoadwayBoxes decoded without a message object equal
+from_msg."""
 
 from __future__ import annotations
 
@@ -8,12 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from i24_msgs_py.arrays import ImageBoxesArray, TracksArray
+from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray, TracksArray
 from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.cdr import (
     decode_image_boxes,
+    decode_roadway_boxes,
     decode_tracks,
     encode_image_boxes_columns,
+    encode_roadway_columns,
+    encode_tracks,
     image_boxes_columns,
 )
 from i24_msgs_py.convert import TypestoreBackend, from_msg, to_msg
@@ -184,3 +188,60 @@ def test_decode_tracks_refuses_bad_bytes(store) -> None:
     msg.status = np.zeros(5, np.uint8)
     with pytest.raises(FieldError, match="differ in length"):
         decode_tracks(bytes(store.serialize_cdr(msg, TRACKS)))
+
+
+ROADWAY_BOXES = "i24_msgs/msg/RoadwayBoxes"
+
+
+def _roadway(n: int, cameras: list[str], seed: int = 0) -> RoadwayBoxesArray:
+    rng = np.random.default_rng(seed)
+    return RoadwayBoxesArray(
+        stamp_ns=STAMP + n, x=rng.uniform(0, 2e4, n), y=rng.uniform(-60, 60, n),
+        length=rng.uniform(10, 60, n), width=rng.uniform(5, 9, n),
+        height=rng.uniform(4, 13, n), direction=rng.choice([1, -1], n),
+        classes=rng.integers(0, 8, n), confidences=rng.random(n),
+        camera_ids=np.array([cameras[k % len(cameras)] for k in range(n)], dtype=object))
+
+
+@pytest.mark.parametrize("n", [0, 1, 3, 130])
+@pytest.mark.parametrize("cameras", [["P01C01"], ["P1"], [""], ["P01C01", "P02C03x"]])
+@pytest.mark.parametrize("little_endian", [True, False])
+def test_roadway_boxes_decode_as_from_msg(store, n: int, cameras: list[str],
+                                          little_endian: bool) -> None:
+    boxes = _roadway(n, cameras, seed=n)
+    data = bytes(store.serialize_cdr(to_msg(boxes, TypestoreBackend(store)), ROADWAY_BOXES,
+                                     little_endian=little_endian))
+    got = decode_roadway_boxes(data)
+    want = from_msg(store.deserialize_cdr(data, ROADWAY_BOXES))
+    assert got.stamp_ns == want.stamp_ns == boxes.stamp_ns
+    for name in ("x", "y", "length", "width", "height", "direction", "classes",
+                 "confidences"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+        assert getattr(got, name).dtype == getattr(want, name).dtype
+    assert got.camera_ids.tolist() == want.camera_ids.tolist() == boxes.camera_ids.tolist()
+    if len(cameras) == 1 and little_endian:   # the one-camera bytes of the projector
+        columns = {name: getattr(boxes, name) for name in ("x", "y", "length", "width",
+                   "height", "direction", "classes", "confidences")}
+        assert encode_roadway_columns(boxes.stamp_ns, columns, cameras[0]) == data
+
+
+@pytest.mark.parametrize("cut", [3, 17, 40, -5])
+def test_truncated_roadway_boxes_are_a_field_error(store, cut: int) -> None:
+    boxes = _roadway(6, ["P01C01"])
+    data = bytes(store.serialize_cdr(to_msg(boxes, TypestoreBackend(store)), ROADWAY_BOXES))
+    with pytest.raises(FieldError, match="RoadwayBoxes"):
+        decode_roadway_boxes(data[:cut])
+
+
+@pytest.mark.parametrize("n", [0, 1, 3, 9])
+def test_tracks_bytes_equal_the_reference_serializer(store, n: int) -> None:
+    rng = np.random.default_rng(n)
+    tracks = TracksArray(
+        stamp_ns=STAMP + n, ids=rng.integers(0, 2**40, n), x=rng.uniform(0, 2e4, n),
+        y=rng.uniform(-60, 60, n), length=rng.uniform(10, 60, n), width=rng.uniform(5, 9, n),
+        height=rng.uniform(4, 13, n), speed=rng.uniform(-90, 90, n),
+        direction=rng.choice([1, -1], n), classes=rng.integers(0, 8, n),
+        confidences=rng.random(n), status=rng.integers(0, 3, n))
+    want = bytes(store.serialize_cdr(to_msg(tracks, TypestoreBackend(store)), TRACKS))
+    assert encode_tracks(tracks) == want
+    np.testing.assert_array_equal(decode_tracks(want).ids, tracks.ids)

@@ -13,8 +13,14 @@ from i24_msgs_py.convert import to_msg
 
 rclpy = pytest.importorskip("rclpy")
 from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
 
 pytestmark = pytest.mark.ros
+
+
+def raw(*msgs: object) -> list[tuple[int, bytes]]:
+    """A batch of serialized messages, as the nodes' raw inbox hands it over."""
+    return [(0, serialize_message(m)) for m in msgs]
 
 
 @pytest.fixture
@@ -39,9 +45,9 @@ def test_projector_drops_cameras_without_homography(ros: None, tmp_path: Path,
         Parameter("cameras", value=["P01C01"])])
     try:
         # no homography received yet: everything is dropped and counted
-        node.on_boxes(to_msg(ImageBoxesArray(stamp_ns=10, camera_id="P01C01",
-                                             corners=np.zeros((2, 8, 2)), classes=[0, 0],
-                                             confidences=[1, 1])))
+        node.on_batch(raw(to_msg(ImageBoxesArray(stamp_ns=10, camera_id="P01C01",
+                                                 corners=np.zeros((2, 8, 2)), classes=[0, 0],
+                                                 confidences=[1, 1]))))
         assert node.diag.counts["dropped_no_homography"] == 2
         from i24_msgs_py.arrays import Direction, HomographyRecord
 
@@ -50,12 +56,13 @@ def test_projector_drops_cameras_without_homography(ros: None, tmp_path: Path,
         corners, _ = circle_calibration.roadway_to_image(
             "P01C01", 1, np.array([2250.0]), np.array([30.0]), np.array([15.0]),
             np.array([6.0]), np.array([5.0]), np.array([1]))
-        node.on_boxes(to_msg(ImageBoxesArray(stamp_ns=11, camera_id="P01C01", corners=corners,
-                                             classes=[0], confidences=[0.9])))
+        node.on_batch(raw(to_msg(ImageBoxesArray(stamp_ns=11, camera_id="P01C01",
+                                                 corners=corners, classes=[0],
+                                                 confidences=[0.9]))))
         assert node.diag.counts["messages_out"] == 1
         bad = to_msg(ImageBoxesArray(stamp_ns=12, camera_id="P01C01"))
         bad.corners.append(1.0)                           # corners not a multiple of 16
-        node.on_boxes(bad)
+        node.on_batch(raw(bad))
         assert node.diag.counts["malformed"] == 1
     finally:
         node.destroy_node()
@@ -71,9 +78,9 @@ def test_tracker_counts_late_messages(ros: None) -> None:
             return to_msg(RoadwayBoxesArray(stamp_ns=int(stamp_s * 1e9)))
 
         for t in (1.0, 1.1, 1.5):      # one camera: each stamp is complete on arrival
-            node.on_boxes(msg(t))
+            node.on_batch(raw(msg(t)))
         assert node.diag.counts["steps"] == 2
-        node.on_boxes(msg(1.05))       # older than what was released: late
+        node.on_batch(raw(msg(1.05)))       # older than what was released: late
         assert node.diag.counts["dropped_late"] == 1
         node.flush()
         assert node.diag.counts["steps"] == 3
@@ -104,7 +111,7 @@ def test_tracker_steps_unsynchronized_cameras_at_each_box_stamp(ros: None) -> No
         Parameter("expected_cameras", value=3), Parameter("keep_trajectories", value=True)])
     try:
         for m in messages:
-            node.on_boxes(to_msg(m))
+            node.on_batch(raw(to_msg(m)))
         node.flush()
         assert node.diag.counts["steps"] == len(messages) // 3   # one step per 0.1 s
         trajectories = node.tracker.finish()

@@ -141,9 +141,18 @@ class _Plane:
                           self.height_from_class)
 
 
+def _det_sign(p: np.ndarray) -> np.ndarray | float:
+    """sign(det(P[:, :3])) of one P (3, 4), or (N,) of one P per box (3, 4, N)."""
+    if p.ndim == 2:
+        return float(np.sign(np.linalg.det(p[:, :3])))
+    return np.sign(np.linalg.det(np.moveaxis(p[:, :3], -1, 0)))
+
+
 def _image_to_plane(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
                     class_height: np.ndarray | None) -> _Plane:
-    """:func:`image_to_state_boxes` on columns (each op on contiguous (4, N) rows)."""
+    """:func:`image_to_state_boxes` on columns (each op on contiguous (4, N) rows).  ``h``
+    (3, 3) and ``p`` (3, 4) serve every box, or (3, 3, N) and (3, 4, N) one per box (boxes
+    of many camera-sides in one pass): every entry broadcasts against the (4, N) rows."""
     c = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
     cols = np.ascontiguousarray(c.reshape(-1, 16).T)       # (16, N): x0 y0 x1 y1 ...
     finite = np.isfinite(cols).all(axis=0)
@@ -159,12 +168,13 @@ def _image_to_plane(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
         height = _fit_height(p, x, y, u[_TOP], v[_TOP], depth)
     from_class = np.zeros(len(height), dtype=bool)
     if class_height is not None:
-        from_class = np.isfinite(height) & ~(height > 0)
-        height = np.where(from_class, np.asarray(class_height, dtype=np.float64), height)
+        class_height = np.asarray(class_height, dtype=np.float64)
+        from_class = np.isfinite(height) & ~(height > 0) & np.isfinite(class_height)
+        height = np.where(from_class, class_height, height)
     reason = np.zeros(len(height), dtype=np.uint8)
     reason[~(_polygon_area(x, y) > _MIN_FOOTPRINT_FT2) | ~np.isfinite(height)] = \
         Invalid.DEGENERATE
-    front = np.sign(np.linalg.det(p[:, :3])) * depth > 0    # homography.in_front at z = 0
+    front = _det_sign(p) * depth > 0                        # homography.in_front at z = 0
     reason[~front.all(axis=0)] = Invalid.ABOVE_HORIZON
     reason[~finite] = Invalid.NONFINITE
     bad = reason != 0
@@ -179,8 +189,9 @@ def image_to_state_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
     """Image boxes (N, 8, 2) px -> footprints on the road plane and heights (App. 1.2).
 
     Args:
+        h, p: (3, 3) and (3, 4), or one per box: (3, 3, N) and (3, 4, N).
         class_height: (N,) ft, each box's class height, used where the fitted height is
-            <= 0 (None: such boxes are DEGENERATE).
+            <= 0 (None or NaN: such boxes are DEGENERATE).
     """
     return _image_to_plane(corners, h, p, class_height).state_boxes()
 
@@ -229,8 +240,9 @@ def state_to_roadway_boxes(boxes: StateBoxes, system: RoadwaySystem) -> RoadwayB
 def image_to_roadway_boxes(corners: np.ndarray, h: np.ndarray, p: np.ndarray,
                            system: RoadwaySystem, class_height: np.ndarray | None = None
                            ) -> RoadwayBoxSet:
-    """Image boxes (N, 8, 2) px -> roadway boxes: :func:`image_to_state_boxes` then
-    :func:`state_to_roadway_boxes`, on columns with no footprint array in between."""
+    """Image boxes (N, 8, 2) px -> roadway boxes: :func:`image_to_state_boxes` (one H / P,
+    or one per box) then :func:`state_to_roadway_boxes`, on columns with no footprint array
+    in between."""
     return _plane_to_roadway(_image_to_plane(corners, h, p, class_height), system)
 
 

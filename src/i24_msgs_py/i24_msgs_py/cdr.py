@@ -20,8 +20,9 @@ import numpy as np
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray, TracksArray
 from i24_msgs_py.errors import FieldError
 
-__all__ = ["decode_image_boxes", "decode_tracks", "encode_image_boxes_columns",
-           "encode_roadway_boxes", "encode_roadway_columns", "image_boxes_columns"]
+__all__ = ["decode_image_boxes", "decode_roadway_boxes", "decode_tracks",
+           "encode_image_boxes_columns", "encode_roadway_boxes", "encode_roadway_columns",
+           "encode_tracks", "image_boxes_columns"]
 
 _NS = 1_000_000_000
 _PAD = tuple(b"\x00" * k for k in range(8))
@@ -57,15 +58,34 @@ def encode_roadway_columns(stamp_ns: int, columns: Mapping[str, np.ndarray],
     :class:`RoadwayBoxesArray` does), every box from ``camera_id``: for writers that hold
     their rows as arrays already."""
     n = len(columns["x"])
+    head = [_header(stamp_ns, frame_id), struct.pack("<I", n), _cdr_string(camera_id) * n]
+    return _with_sequences(head, "RoadwayBoxes", _ROADWAY_ARRAYS, columns, n)
+
+
+def encode_tracks(tracks: TracksArray, frame_id: str = "roadway") -> bytes:
+    """``i24_msgs/msg/Tracks`` as little-endian CDR bytes from the container's columns (the
+    bytes rosbags' serializer writes; for a node to publish raw)."""
+    columns = {name: getattr(tracks, name) for name, _ in _TRACKS_ARRAYS}
+    return _with_sequences([_header(tracks.stamp_ns, frame_id)], "Tracks", _TRACKS_ARRAYS,
+                           columns, len(tracks))
+
+
+def _header(stamp_ns: int, frame_id: str) -> bytes:
+    """The encapsulation (little-endian CDR) and a ``std_msgs/Header``."""
     sec, nanosec = divmod(int(stamp_ns), _NS)
+    return b"\x00\x01\x00\x00" + struct.pack("<iI", sec, nanosec) + _cdr_string(frame_id)
+
+
+def _with_sequences(parts: list[bytes], owner: str, arrays: tuple[tuple[str, str], ...],
+                    columns: Mapping[str, np.ndarray], n: int) -> bytes:
+    """``parts`` (the encapsulation, then fields that end 4-aligned) followed by one
+    sequence of ``n`` values per ``(name, dtype)`` of ``arrays``, each aligned as CDR wants."""
     count = struct.pack("<I", n)
-    parts = [b"\x00\x01\x00\x00", struct.pack("<iI", sec, nanosec), _cdr_string(frame_id),
-             count, _cdr_string(camera_id) * n]
     size = sum(len(p) for p in parts) - 4            # offsets count after the encapsulation
-    for name, dtype in _ROADWAY_ARRAYS:
+    for name, dtype in arrays:
         values = np.ascontiguousarray(columns[name], dtype)
         if len(values) != n:
-            raise FieldError(f"RoadwayBoxes.{name}", f"has {len(values)} entries, expected {n}")
+            raise FieldError(f"{owner}.{name}", f"has {len(values)} entries, expected {n}")
         item = values.itemsize
         pad = -size % 4
         parts += [_PAD[pad], count]
@@ -235,3 +255,60 @@ def decode_image_boxes(data: bytes | memoryview) -> ImageBoxesArray:
                            camera_id=camera_id or frame_id,
                            corners=corners.reshape(-1, 8, 2), classes=classes,
                            confidences=confidences)
+
+
+def decode_roadway_boxes(data: bytes | memoryview) -> RoadwayBoxesArray:
+    """``i24_msgs/msg/RoadwayBoxes`` little-endian CDR bytes as a :class:`RoadwayBoxesArray`
+    (read-only views of ``data``).  ``camera_ids`` is read as one block when every box names
+    the same camera (what the projector writes: one bytes comparison, no loop per box);
+    otherwise, and for big-endian data, the message goes through rosbags' deserializer.
+
+    Raises:
+        FieldError: not a well-formed RoadwayBoxes (names the field).
+    """
+    buf = memoryview(data)
+    if len(buf) < 16 or bytes(buf[:2]) != b"\x00\x01":
+        return _roadway_boxes_slow(buf)
+    columns: dict[str, np.ndarray] = {}
+    try:
+        sec, nanosec, n_frame = struct.unpack_from("<iII", buf, 4)
+        pos = 16 + n_frame + (-n_frame % 4)
+        (n,) = struct.unpack_from("<I", buf, pos)
+        pos += 4
+        camera = ""
+        if n:
+            (n_cam,) = struct.unpack_from("<I", buf, pos)
+            one = bytes(buf[pos:pos + 4 + n_cam + (-n_cam % 4)])
+            if bytes(buf[pos:pos + len(one) * n]) != one * n:
+                return _roadway_boxes_slow(buf)   # boxes of several cameras
+            camera = one[4:3 + n_cam].decode()
+            pos += len(one) * n
+        for name, dtype in _ROADWAY_ARRAYS:
+            pos += -(pos - 4) % 4
+            (count,) = struct.unpack_from("<I", buf, pos)
+            pos += 4
+            item = np.dtype(dtype).itemsize
+            if count and item > 4:
+                pos += -(pos - 4) % item
+            if count != n or pos + n * item > len(buf):
+                raise FieldError(f"RoadwayBoxes.{name}", f"has {count} entries for {n} boxes "
+                                 "or the data is shorter")
+            columns[name] = np.frombuffer(buf, dtype, n, pos)
+            pos += n * item
+    except (struct.error, UnicodeDecodeError):
+        raise FieldError("RoadwayBoxes", "truncated or not UTF-8") from None
+    return RoadwayBoxesArray.trusted(stamp_ns=sec * _NS + nanosec,
+                                     camera_ids=np.full(n, camera, dtype=object), **columns)
+
+
+def _roadway_boxes_slow(buf: memoryview) -> RoadwayBoxesArray:
+    from i24_msgs_py.convert import from_msg
+    from i24_msgs_py.typestore import deserialize_cdr, i24_typestore
+
+    try:
+        msg = deserialize_cdr(i24_typestore(), bytes(buf), "i24_msgs/msg/RoadwayBoxes")
+    except FieldError:
+        raise
+    except Exception as exc:  # rosbags raises plain errors on malformed data
+        raise FieldError("RoadwayBoxes", f"not well-formed CDR ({exc})") from None
+    return from_msg(msg)  # type: ignore[no-any-return]

@@ -10,21 +10,24 @@ from __future__ import annotations
 
 import bisect
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from i24_calib.boxes import RoadwayBoxSet, image_to_roadway_boxes
 from i24_calib.calibration import Calibration, CameraSide
 from i24_calib.homography_store import HomographyStore
+from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray
 from i24_msgs_py.classes import NUM_CLASSES
 from i24_msgs_py.errors import I24Error
 
-__all__ = ["ProjectionStats", "TimedCalibration", "project_corners", "project_image_boxes",
-           "project_image_frames"]
+__all__ = ["ProjectionStats", "TimedCalibration", "project_corners", "project_frames_corners",
+           "project_image_boxes", "project_image_frames"]
 
 _EXTENT_MARGIN_FT = 20.0
+_CHUNK = 8192   # boxes per vectorized pass (the working set stays in cache)
 
 
 @dataclass
@@ -81,41 +84,148 @@ def project_corners(camera_id: str, corners: np.ndarray, classes: np.ndarray,
     """Roadway columns (N,) (``x``, ``y``, ``length``, ``width``, ``height``) of one
     camera's boxes (N, 8, 2) px, their direction (N,), and which are kept (N,) bool (a box
     whose fitted height is <= 0 takes its class's height, counted): the bulk core."""
+    return project_frames_corners([camera_id], [calibration], np.array([len(corners)]),
+                                  corners, classes, stats)
+
+
+@dataclass(frozen=True)
+class _SideTable:
+    """The camera-sides of one direction that a batch of frames uses, stacked.
+
+    Attributes:
+        h: (S, 3, 3), p: (S, 3, 4) their matrices.  valid: (S,) finite homography.
+        lo, hi: (S,) ft, the field of view's x range with its margin (-inf, inf: unknown).
+        of_frame: (F,) int, each frame's side in the table (-1: the frame's camera has none).
+    """
+
+    h: np.ndarray
+    p: np.ndarray
+    valid: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    of_frame: np.ndarray
+
+    @classmethod
+    def of(cls, camera_ids: Sequence[str], views: Sequence[Calibration],
+           direction: int) -> _SideTable:
+        index: dict[int, int] = {}
+        sides: list[CameraSide] = []
+        of_frame = np.full(len(views), -1)
+        suffix = "_EB" if direction > 0 else "_WB"
+        for k, (camera_id, view) in enumerate(zip(camera_ids, views, strict=True)):
+            side = view.sides.get(camera_id + suffix)
+            if side is not None:
+                of_frame[k] = index.setdefault(id(side), len(sides))
+                if of_frame[k] == len(sides):
+                    sides.append(side)
+        ext = np.array([s.extent[:2] if s.extent is not None else (-np.inf, np.inf)
+                        for s in sides], dtype=np.float64).reshape(-1, 2)
+        return cls(np.array([s.h for s in sides]).reshape(-1, 3, 3),
+                   np.array([s.p for s in sides]).reshape(-1, 3, 4),
+                   np.array([s.valid for s in sides], dtype=bool),
+                   ext[:, 0] - _EXTENT_MARGIN_FT, ext[:, 1] + _EXTENT_MARGIN_FT, of_frame)
+
+
+def _project_side(table: _SideTable, side: np.ndarray, corners: np.ndarray,
+                  heights: np.ndarray, roadway: RoadwaySystem, direction: int) -> RoadwayBoxSet:
+    """Boxes (M, 8, 2) px, each through its side ``side`` (M,) of ``table``, in chunks of
+    :data:`_CHUNK` boxes; a side without a valid homography gives NO_HOMOGRAPHY."""
+    m = len(side)
+    cols = {f.name: [] for f in fields(RoadwayBoxSet)}
+    for lo in range(0, m, _CHUNK):
+        s, c, hc = side[lo:lo + _CHUNK], corners[lo:lo + _CHUNK], heights[lo:lo + _CHUNK]
+        if (s == s[0]).all():   # one side: its matrices as they are, the common case
+            h, p = table.h[s[0]], table.p[s[0]]
+        else:
+            h, p = np.moveaxis(table.h[s], 0, -1), np.moveaxis(table.p[s], 0, -1)
+        valid = table.valid[s]
+        if not valid.all():
+            h = h if h.ndim == 2 else np.where(valid, h, np.eye(3)[..., None])
+            p = p if p.ndim == 2 else np.where(valid, p, np.eye(3, 4)[..., None])
+        rb = (image_to_roadway_boxes(c, h, p, roadway, hc) if valid.any() else None)
+        for f in fields(RoadwayBoxSet):
+            v = getattr(rb, f.name) if rb is not None else None
+            if f.name == "direction":
+                v = np.full(len(s), direction, np.int8) if v is None else \
+                    np.where(valid, v, np.int8(direction)).astype(np.int8)
+            elif f.name == "reason":
+                v = np.full(len(s), Invalid.NO_HOMOGRAPHY, np.uint8) if v is None else \
+                    np.where(valid, v, np.uint8(Invalid.NO_HOMOGRAPHY)).astype(np.uint8)
+            elif f.name == "height_from_class":
+                v = np.zeros(len(s), bool) if v is None else v & valid
+            else:
+                v = np.full(len(s), np.nan) if v is None else np.where(valid, v, np.nan)
+            cols[f.name].append(v)
+    return RoadwayBoxSet(**{k: np.concatenate(v) if v else np.zeros(0) for k, v in cols.items()})
+
+
+def _fallback_heights(views: Sequence[Calibration], counts: np.ndarray,
+                      classes: np.ndarray) -> np.ndarray:
+    """(N,) ft class height of each box for the height fallback; NaN for every box of a
+    frame with an unknown class id (a malformed message keeps the old rule: DEGENERATE)."""
+    cls = np.asarray(classes).reshape(-1)
+    frame = np.repeat(np.arange(len(counts)), counts)
+    unknown = ~np.isin(cls, np.arange(NUM_CLASSES))
+    ok = ~np.isin(frame, frame[unknown]) if unknown.any() else np.ones(len(cls), bool)
+    heights = np.full(len(cls), np.nan)
+    if ok.any():
+        heights[ok] = views[0].class_heights(cls[ok])
+    return heights
+
+
+def project_frames_corners(camera_ids: Sequence[str], views: Sequence[Calibration],
+                           counts: np.ndarray, corners: np.ndarray, classes: np.ndarray,
+                           stats: ProjectionStats | None = None
+                           ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """:func:`project_corners` of several frames of any cameras in one vectorized pass per
+    direction (each box through its own camera-side's H and P): frame k holds ``counts[k]``
+    of the boxes (N, 8, 2) px, taken by camera ``camera_ids[k]`` and converted with
+    ``views[k]`` (all views of one roadway system and class sizes, as
+    :class:`TimedCalibration`'s).  Equal to concatenating :func:`project_corners` per frame.
+    """
+    counts = np.asarray(counts, np.int64)
+    corners = np.asarray(corners, dtype=np.float64).reshape(-1, 8, 2)
     n = len(corners)
-    best = np.full(n, -1)
-    results = {}
-    # the class-height fallback needs known class ids (a malformed message keeps the old rule)
-    fallback = classes if np.isin(classes, np.arange(NUM_CLASSES)).all() else None
-    reasons = np.full(n, int(Invalid.NO_HOMOGRAPHY))
+    if int(counts.sum()) != n or len(camera_ids) != len(counts) or len(views) != len(counts):
+        raise I24Error(f"project_frames_corners: {len(counts)} frames with {counts.sum()} "
+                       f"boxes, {len(camera_ids)} camera ids, {len(views)} views, {n} boxes")
+    roadway = views[0].roadway if views else None
+    if any(v.roadway is not roadway for v in views):
+        raise I24Error("project_frames_corners: views of several roadway systems")
+    heights = _fallback_heights(views, counts, classes)
+    best, reasons = np.full(n, -1), np.full(n, int(Invalid.NO_HOMOGRAPHY))
+    results: dict[int, tuple[np.ndarray, RoadwayBoxSet]] = {}
     for k, d in enumerate((1, -1)):
-        name = f"{camera_id}_{'EB' if d > 0 else 'WB'}"
-        side = calibration.sides.get(name)
-        if side is None:
+        table = _SideTable.of(camera_ids, views, d)
+        side = np.repeat(table.of_frame, counts)
+        has = side >= 0
+        if not has.any():
             continue
-        rb = calibration.image_to_roadway(camera_id, d, corners, fallback)
-        ok = (rb.reason == 0) & (np.sign(rb.y) == d)
-        if side.extent is not None:
-            x0, x1 = side.extent[0] - _EXTENT_MARGIN_FT, side.extent[1] + _EXTENT_MARGIN_FT
-            ok &= (rb.x >= x0) & (rb.x <= x1)
-        reasons = np.where(best < 0, np.where(rb.reason != 0, rb.reason, 255), reasons)
-        best = np.where((best < 0) & ok, k, best)
-        results[k] = rb
+        rb = _project_side(table, side[has], corners[has], heights[has], roadway, d)
+        ok = (rb.reason == 0) & (np.sign(rb.y) == d) & (rb.x >= table.lo[side[has]]) & \
+            (rb.x <= table.hi[side[has]])
+        open_ = best[has] < 0
+        reasons[has] = np.where(open_, np.where(rb.reason != 0, rb.reason, 255), reasons[has])
+        best[has] = np.where(open_ & ok, k, best[has])
+        results[k] = (has, rb)
     keep = best >= 0
+    cols = {name: np.zeros(n) for name in ("x", "y", "length", "width", "height")}
+    direction = np.zeros(n, np.int8)
+    from_class = 0
+    for k, (has, rb) in results.items():
+        sel = best[has] == k
+        at = np.flatnonzero(has)[sel]
+        for name in cols:
+            cols[name][at] = getattr(rb, name)[sel]
+        direction[at] = rb.direction[sel]
+        from_class += int(rb.height_from_class[sel].sum())
     if stats is not None:
         stats.boxes_in += n
         stats.boxes_out += int(keep.sum())
-        stats.height_from_class += int(sum(
-            (rb.height_from_class & (best == k)).sum() for k, rb in results.items()))
+        stats.height_from_class += from_class
         for code in np.unique(reasons[~keep]):
             label = "outside_view" if code == 255 else Invalid(int(code)).name.lower()
             stats.drop(label, int((reasons[~keep] == code).sum()))
-    cols = {name: np.zeros(n) for name in ("x", "y", "length", "width", "height")}
-    direction = np.zeros(n, np.int8)
-    for k, rb in results.items():
-        sel = best == k
-        for name in cols:
-            cols[name][sel] = getattr(rb, name)[sel]
-        direction[sel] = rb.direction[sel]
     return cols, direction, keep
 
 

@@ -1,7 +1,8 @@
 """``i24-launch FILE.yaml [name:=value ...]``: start the graph of a launch file.
 
-Each node runs as its own process (``--compose``: the ROS nodes in this one process on a
-MultiThreadedExecutor, other executables still as processes).  The launcher waits until
+Each node runs as its own process (``--compose``: the ROS nodes in this one process on one
+executor, ``--executor``, the EventsExecutor by default; other executables still as
+processes).  The launcher waits until
 every node is on the graph, forwards SIGINT / SIGTERM for a clean shutdown (nodes close
 their bags), and exits non-zero when a node dies, unless the node has ``respawn: true``, in
 which case it is restarted.  ``ros2 launch`` cannot be installed from PyPI; this follows its
@@ -32,6 +33,7 @@ from pathlib import Path
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.launch_file import NodeSpec, load_launch_file
+from i24_msgs_py.nodes.executors import DEFAULT_EXECUTOR, EXECUTORS
 from i24_msgs_py.signals import StopSignals, install_stop_signals
 
 __all__ = ["Launcher", "main"]
@@ -181,20 +183,21 @@ class Launcher:
         return 130 if self.signals.urgent else 0
 
 
-def _compose(specs: Sequence[NodeSpec]) -> int:
-    """The ROS nodes in one process; other executables as child processes."""
+def _compose(specs: Sequence[NodeSpec], executor_name: str) -> int:
+    """The ROS nodes in one process on one executor; other executables as child
+    processes."""
     import rclpy
-    from rclpy.executors import MultiThreadedExecutor
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
+    from i24_msgs_py.nodes.executors import make_executor
     from i24_msgs_py.nodes.registry import NODE_CLASSES
 
     stop = install_stop_signals(hard_second=False)
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # not our argv
     others = [s for s in specs if s.executable not in NODE_CLASSES]
     launcher = Launcher(others, stop=stop)
-    executor = MultiThreadedExecutor()
+    executor = make_executor(executor_name)
     nodes = []
     try:
         with stop.interrupting():
@@ -219,6 +222,7 @@ def _compose(specs: Sequence[NodeSpec]) -> int:
             executor.spin_once(timeout_sec=0.01)
     finally:
         launcher.stop()
+        executor.shutdown()
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
@@ -230,6 +234,8 @@ def _main(argv: Sequence[str] | None) -> int:
     p.add_argument("file", type=Path)
     p.add_argument("overrides", nargs="*", help="arg overrides, name:=value")
     p.add_argument("--compose", action="store_true", help="all ROS nodes in one process")
+    p.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
+                   help="the composed process's executor (default: %(default)s)")
     args = p.parse_args(argv)
     overrides = {}
     for item in args.overrides:
@@ -238,7 +244,7 @@ def _main(argv: Sequence[str] | None) -> int:
         key, value = item.split(":=", 1)
         overrides[key] = value
     specs = load_launch_file(args.file, overrides)
-    return _compose(specs) if args.compose else Launcher(specs).run()
+    return _compose(specs, args.executor) if args.compose else Launcher(specs).run()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

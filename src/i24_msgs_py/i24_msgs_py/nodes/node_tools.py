@@ -1,5 +1,7 @@
 """Helpers every i24 node uses: declared, range-checked parameters; /diagnostics counters;
-a main() that spins a node with clean SIGINT/SIGTERM handling (:mod:`i24_msgs_py.signals`)."""
+a main() that spins a node on the executor its ``executor`` parameter names
+(:mod:`i24_msgs_py.nodes.executors`) with clean SIGINT/SIGTERM handling
+(:mod:`i24_msgs_py.signals`)."""
 
 from __future__ import annotations
 
@@ -13,13 +15,14 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from i24_msgs_py.convert import from_msg
 from i24_msgs_py.env import configure_ros_environment
 from i24_msgs_py.errors import I24Error
+from i24_msgs_py.nodes.executors import DEFAULT_EXECUTOR, EXECUTORS, make_executor
 from i24_msgs_py.signals import Interrupted, StopSignals, install_stop_signals
 from i24_msgs_py.topics import DIAGNOSTICS_TOPIC
 
@@ -129,6 +132,10 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
     try:
         with stop.interrupting():
             node = factory()
+            executor = make_executor(declare(
+                node, "executor", DEFAULT_EXECUTOR, "what spins the node: events (rclpy's "
+                "EventsExecutor), single or multi (Single/MultiThreadedExecutor)",
+                choices=EXECUTORS))
     except Interrupted:
         rclpy.try_shutdown()
         print(f"{prog}: stopped during start-up", file=sys.stderr)
@@ -138,16 +145,17 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
         rclpy.try_shutdown()
         return 2
     try:
-        _spin(node, stop, on_shutdown, done)
+        _spin(node, executor, stop, on_shutdown, done)
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
 
 
-def _spin(node: Node, stop: StopSignals, on_shutdown: Callable[[Node], None] | None,
+def _spin(node: Node, executor: Executor, stop: StopSignals,
+          on_shutdown: Callable[[Node], None] | None,
           done: Callable[[Node], bool] | None) -> None:
-    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         while not stop.requested and not (done is not None and done(node)):

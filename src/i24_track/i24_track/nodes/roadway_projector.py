@@ -1,10 +1,17 @@
 """``i24-roadway-projector``: every camera's image boxes -> roadway boxes.
 
-Subscribes ``/i24/<cam>/boxes_image`` for the ``cameras`` parameter, converts each frame with
-the homography valid at its stamp (kept from the latched ``/i24/homography`` topic, fallback
-dynamic -> static -> reference, cached per camera-side and record), drops boxes outside the
-camera-side's field of view, and publishes ``/i24/roadway/boxes``.  A camera without a valid
-homography has its boxes dropped and counted; the others are unaffected.
+Subscribes ``/i24/<cam>/boxes_image`` for the ``cameras`` parameter and publishes one
+``/i24/roadway/boxes`` message per camera frame, in each camera's order.  Messages are
+taken raw and handled in batches (:class:`~i24_msgs_py.nodes.inbox.RawInbox`: every
+``batch_period_s``, or at ``batch_max_messages``): the batch's boxes of all cameras are
+projected in one vectorized pass (:func:`~i24_track.projection.project_frames_corners`),
+each through the homography valid at its frame's stamp (kept from the latched
+``/i24/homography`` topic, fallback dynamic -> static -> reference); boxes outside their
+camera-side's field of view are dropped and counted.  A camera without a valid homography
+has its frames dropped and counted; the others are unaffected.
+
+Loops per message (not per box), bounded by the batch: decoding each message's header into
+array views, the homography lookup (a cached dict hit), encoding and publishing each frame.
 """
 
 from __future__ import annotations
@@ -13,19 +20,17 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from rclpy.node import Node
 
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
 from i24_msgs.msg import Homography, ImageBoxes, RoadwayBoxes
-from i24_msgs_py.convert import from_msg, to_msg
-from i24_msgs_py.nodes.node_tools import (
-    Diagnostics,
-    ParameterError,
-    declare,
-    decode_counted,
-    run_node,
-)
+from i24_msgs_py.cdr import encode_roadway_columns, image_boxes_columns
+from i24_msgs_py.convert import from_msg
+from i24_msgs_py.errors import FieldError
+from i24_msgs_py.nodes.inbox import RawInbox
+from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
 from i24_msgs_py.topics import (
     HOMOGRAPHY_TOPIC,
     ROADWAY_BOXES_TOPIC,
@@ -33,9 +38,11 @@ from i24_msgs_py.topics import (
     boxes_topic,
     qos_profile,
 )
-from i24_track.projection import ProjectionStats, TimedCalibration, project_image_boxes
+from i24_track.projection import ProjectionStats, TimedCalibration, project_frames_corners
 
 __all__ = ["RoadwayProjector", "main"]
+
+_COLUMNS = ("x", "y", "length", "width", "height")
 
 
 class RoadwayProjector(Node):
@@ -44,6 +51,10 @@ class RoadwayProjector(Node):
         folder = declare(self, "calibration", "", "calibration folder (roadway system, "
                          "fields of view)")
         cameras = declare(self, "cameras", [""], "camera ids to subscribe")
+        period = declare(self, "batch_period_s", 0.02, "longest wait of a message for its "
+                         "batch (s)", (0.001, 1.0))
+        most = declare(self, "batch_max_messages", 1000, "a batch this large is projected "
+                       "at once", (1, 100_000))
         if not folder:
             raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
         self.base = Calibration.load(folder)
@@ -61,34 +72,64 @@ class RoadwayProjector(Node):
                                          qos_profile(QosKind.STREAM))
         self.create_subscription(Homography, HOMOGRAPHY_TOPIC, self.on_homography,
                                  qos_profile(QosKind.LATCHED))
-        for cam in self.cameras:
-            self.create_subscription(ImageBoxes, boxes_topic(cam), self.on_boxes,
-                                     qos_profile(QosKind.STREAM))
+        self.inbox = RawInbox(self, ImageBoxes, [boxes_topic(c) for c in self.cameras],
+                              qos_profile(QosKind.STREAM), self.on_batch, period, most)
 
     def on_homography(self, msg: Homography) -> None:
         self.store.add([from_msg(msg)])
         self.timed.changed()
         self.diag.count("homographies_in")
 
-    def on_boxes(self, msg: ImageBoxes) -> None:
-        self.diag.count("messages_in")
-        boxes = decode_counted(msg, self.diag)
-        if boxes is None:
+    def _decode(self, batch: list[tuple[int, bytes]]) -> list[tuple]:
+        """The batch's frames as (stamp, camera, corners, classes, confidences, view)."""
+        frames = []
+        for index, data in batch:
+            try:
+                stamp, cam, corners, classes, conf = image_boxes_columns(data)
+            except FieldError as exc:
+                self.diag.count("malformed")
+                self.get_logger().warning(f"{self.inbox.subscriptions[index].topic_name}: "
+                                          f"dropped a malformed message: {exc}")
+                continue
+            view = self.timed.at(cam, stamp)
+            if view is None:
+                self.diag.count("dropped_no_homography", len(classes))
+                continue
+            frames.append((stamp, cam, corners, classes, conf, view))
+        return frames
+
+    def on_batch(self, batch: list[tuple[int, bytes]]) -> None:
+        self.diag.count("messages_in", len(batch))
+        frames = self._decode(batch)
+        if not frames:
             return
-        cal = self.timed.at(boxes.camera_id, boxes.stamp_ns)
-        if cal is None:
-            self.diag.count("dropped_no_homography", len(boxes))
-            return
-        road = project_image_boxes(boxes, cal, self.stats)
+        stamps, cams, corners, classes, conf, views = zip(*frames, strict=True)
+        counts = np.array([len(c) for c in classes])
+        classes_all, conf_all = np.concatenate(classes), np.concatenate(conf)
+        cols, direction, keep = project_frames_corners(
+            cams, views, counts, np.concatenate(corners), classes_all, self.stats)
+        frame_of = np.repeat(np.arange(len(frames)), counts)
+        ends = np.cumsum(np.bincount(frame_of[keep], minlength=len(frames))).tolist()
+        columns = {k: v[keep] for k, v in cols.items()}
+        columns |= {"direction": direction[keep], "classes": classes_all[keep],
+                    "confidences": conf_all[keep]}
+        start = 0
+        for stamp, cam, end in zip(stamps, cams, ends, strict=True):
+            self.pub.publish(encode_roadway_columns(
+                stamp, {name: v[start:end] for name, v in columns.items()}, cam))
+            self.diag.latency_from(stamp)
+            start = end
+        self.diag.count("messages_out", len(frames))
         for reason, n in self.stats.dropped.items():
             self.diag.counts[f"dropped_{reason}"] = n
-        self.pub.publish(to_msg(road))
-        self.diag.count("messages_out")
-        self.diag.latency_from(boxes.stamp_ns)
+
+    def flush(self) -> None:
+        self.inbox.drain()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    return run_node("i24-roadway-projector", RoadwayProjector, argv)
+    return run_node("i24-roadway-projector", RoadwayProjector, argv,
+                    on_shutdown=lambda n: n.flush())
 
 
 if __name__ == "__main__":

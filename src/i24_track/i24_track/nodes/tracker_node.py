@@ -1,6 +1,8 @@
 """``i24-tracker``: fuses every camera's roadway boxes into tracks.
 
-Subscribes ``/i24/roadway/boxes``, reorders by stamp within ``latency_window_s`` (messages
+Subscribes ``/i24/roadway/boxes`` raw, in batches (every ``batch_period_s`` or at
+``batch_max_messages``; :class:`~i24_msgs_py.nodes.inbox.RawInbox`, decoded without message
+objects), reorders by stamp within ``latency_window_s`` (messages
 later than that are dropped and counted), steps the chosen tracker once per stamp (or per
 ``step_s`` interval, every box at its own stamp: unsynchronized cameras) with all
 cameras' boxes, and publishes ``/i24/tracks`` and ``/i24/tracks/markers``
@@ -16,12 +18,14 @@ from collections.abc import Sequence
 from typing import Any
 
 from rclpy.node import Node
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from i24_msgs.msg import RoadwayBoxes, Tracks
-from i24_msgs_py.arrays import TracksArray
-from i24_msgs_py.convert import to_msg
-from i24_msgs_py.nodes.node_tools import Diagnostics, declare, decode_counted, run_node
+from i24_msgs_py.cdr import decode_roadway_boxes, encode_tracks
+from i24_msgs_py.errors import FieldError
+from i24_msgs_py.markers import encode_track_markers
+from i24_msgs_py.nodes.inbox import RawInbox
+from i24_msgs_py.nodes.node_tools import Diagnostics, declare, run_node
 from i24_msgs_py.topics import (
     ROADWAY_BOXES_TOPIC,
     TRACK_MARKERS_TOPIC,
@@ -61,21 +65,31 @@ class TrackerNode(Node):
         self.diag = Diagnostics(self)
         self.pub = self.create_publisher(Tracks, TRACKS_TOPIC, qos_profile(QosKind.STREAM))
         self.markers = self.create_publisher(MarkerArray, TRACK_MARKERS_TOPIC, 10)
-        self.create_subscription(RoadwayBoxes, ROADWAY_BOXES_TOPIC, self.on_boxes,
-                                 qos_profile(QosKind.STREAM))
+        period = declare(self, "batch_period_s", 0.02, "longest wait of a message for its "
+                         "batch (s)", (0.001, 1.0))
+        most = declare(self, "batch_max_messages", 1000, "a batch this large is taken at "
+                       "once", (1, 100_000))
+        self.inbox = RawInbox(self, RoadwayBoxes, [ROADWAY_BOXES_TOPIC],
+                              qos_profile(QosKind.STREAM), self.on_batch, period, most)
         self.create_timer(0.05, self.on_idle)
 
-    def on_boxes(self, msg: RoadwayBoxes) -> None:
+    def on_batch(self, batch: list[tuple[int, bytes]]) -> None:
+        """Each message into the reorder buffer (a loop per message, bounded by the
+        batch), the steps it releases through the tracker."""
         self.last_arrival = time.monotonic()
-        self.diag.count("messages_in")
-        boxes = decode_counted(msg, self.diag)
-        if boxes is None:
-            return
-        late_before = self.buffer.late
-        self.step(self.buffer.push(boxes))
+        self.diag.count("messages_in", len(batch))
+        for _, data in batch:
+            try:
+                boxes = decode_roadway_boxes(data)
+            except FieldError as exc:
+                self.diag.count("malformed")
+                self.get_logger().warning(f"dropped a malformed message: {exc}")
+                continue
+            late_before = self.buffer.late
+            self.step(self.buffer.push(boxes))
+            if self.buffer.late > late_before:
+                self.diag.count("boxes_dropped_late", len(boxes))
         self.diag.counts["dropped_late"] = self.buffer.late
-        if self.buffer.late > late_before:
-            self.diag.count("boxes_dropped_late", len(boxes))
 
     def on_idle(self) -> None:
         if self.buffer.pending and time.monotonic() - self.last_arrival > self.window_s:
@@ -84,34 +98,16 @@ class TrackerNode(Node):
     def step(self, steps: list[Step]) -> None:
         for frame in steps:
             tracks = self.tracker.update(frame)
-            self.pub.publish(to_msg(tracks))
+            self.pub.publish(encode_tracks(tracks))
             self.diag.count("steps")
             if self.markers_every and self.diag.counts["steps"] % self.markers_every == 0:
-                self.markers.publish(self._markers(tracks))
+                self.markers.publish(encode_track_markers(tracks))
             self.diag.latency_from(frame.stamp_ns)
         for reason, n in self.tracker.dropped.items():
             self.diag.counts[f"dropped_{reason}"] = n
 
-    def _markers(self, tracks: TracksArray) -> MarkerArray:
-        out = MarkerArray()
-        out.markers.append(Marker(action=Marker.DELETEALL))
-        centre = tracks.x + 0.5 * tracks.direction * tracks.length
-        for k in range(len(tracks)):  # a message of its own per track: RViz's data model
-            m = Marker(type=Marker.CUBE, action=Marker.ADD, id=int(tracks.ids[k]) % 2**31,
-                       ns="tracks")
-            m.header.frame_id = "roadway"
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(tracks.stamp_ns, 10**9)
-            m.pose.position.x, m.pose.position.y = float(centre[k]), float(tracks.y[k])
-            m.pose.position.z = float(tracks.height[k]) / 2
-            m.pose.orientation.w = 1.0
-            m.scale.x, m.scale.y, m.scale.z = (float(v) for v in (
-                tracks.length[k], tracks.width[k], tracks.height[k]))
-            m.color.r, m.color.g, m.color.b, m.color.a = (0.2, 0.6, 1.0, 0.8) if \
-                tracks.direction[k] > 0 else (1.0, 0.4, 0.2, 0.8)
-            out.markers.append(m)
-        return out
-
     def flush(self) -> None:
+        self.inbox.drain()
         self.step(self.buffer.flush())
 
 
