@@ -45,6 +45,9 @@ _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 _MSG_HEAD = struct.Struct("<HIQQ")
 _CHUNK_HEAD = struct.Struct("<QQQI")
 _BLOCK = 1 << 22   # decompression block: memory grows with the real output, never a claim
+#: Whole chunks stating at most this size are decompressed in one call (a claim this small
+#: may be allocated at once).
+_ONE_SHOT = 1 << 26
 
 
 @dataclass(frozen=True)
@@ -143,6 +146,13 @@ def _inflate(kind: str, data: memoryview, size: int, partial: bool) -> bytes:
     if kind == "":
         return bytes(data)
     if kind == "zstd":
+        if not partial and size <= _ONE_SHOT:
+            try:   # one call (no block copies); any doubt goes to the checking reader
+                out = zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+                if len(out) == size:
+                    return out
+            except zstandard.ZstdError:
+                pass
         return _blocks(zstandard.ZstdDecompressor().stream_reader(data).read, size, partial)
     if kind == "lz4":
         lz4d = lz4.frame.LZ4FrameDecompressor()

@@ -38,12 +38,7 @@ from i24_track.eval_inputs import (
     load_truth,
     write_source,
 )
-from i24_track.eval_stream import (
-    frame_pairs,
-    stream_frames,
-    stream_size_table,
-    stream_time_range,
-)
+from i24_track.eval_stream import stream_frames, stream_size_table
 from i24_track.evaluate import (
     RoadwayEvaluation,
     score_tracks,
@@ -52,7 +47,8 @@ from i24_track.evaluate import (
 )
 from i24_track.plots import error_plot, time_space_plot
 from i24_track.projection import ProjectionStats
-from i24_track.protocol import GpsProtocol, score_gps, scored_range
+from i24_track.protocol import GpsProtocol, score_gps
+from i24_track.scored_pairs import ScoredPairs, first_state_stamp
 from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 
@@ -201,7 +197,9 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
     truth_bag = args.truth or args.gps
     check_same_scenario(args.tracks, truth_bag, args.force)
     gps_topic = gps_topic_or_truth(args.gps) if args.gps else None
-    truth_range = None if args.gps else _truth_range(args.truth)
+    if args.truth and first_state_stamp(stream_frames(args.truth, TRUTH_TOPIC,
+                                                      check=False)) is None:
+        raise I24Error(f"{args.truth}: no truth on {TRUTH_TOPIC}")
     det_range = detections_time_range(args.detections or truth_bag)
     x_range = _covered(truth_bag, args.x_range)
     if args.gps:
@@ -214,8 +212,7 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
         n_steps, n_dropped, problems = len(truth), loaded.dropped_nonfinite, loaded.problems
     else:
         report: dict[str, object] = {}
-        span = scored_range(truth_range, det_range)   # type: ignore[arg-type]
-        ev, n_steps = _stream_truth_eval(args, x_range, span, report)
+        ev, n_steps, span = _stream_truth_eval(args, x_range, det_range, report)
         scores, errors, per_vehicle = ev.scores, ev.errors, ev.per_vehicle
         n_dropped = int(report.get("dropped_nonfinite", 0))   # type: ignore[arg-type]
         problems = report.get("problems", ())
@@ -245,20 +242,13 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
     return 0
 
 
-def _truth_range(truth_bag: Path) -> tuple[int, int]:
-    """First and last stamp of the truth bag's states (an error where there are none)."""
-    span = stream_time_range(truth_bag, TRUTH_TOPIC)
-    if span is None:
-        raise I24Error(f"{truth_bag}: no truth on {TRUTH_TOPIC}")
-    return span
-
-
 def _stream_truth_eval(args: argparse.Namespace, x_range: tuple[float, float],
-                       span: tuple[int, int], report: dict[str, object]
-                       ) -> tuple[RoadwayEvaluation, int]:
-    """Tracks vs the exact truth in the scored ``span`` (App. 6.1 rule 1), both streamed
-    from their bags (bounded memory): one pass for the median sizes, then the evaluator's
-    two."""
+                       det_range: tuple[int, int], report: dict[str, object]
+                       ) -> tuple[RoadwayEvaluation, int, tuple[int, int]]:
+    """Tracks vs the exact truth in the scored range (App. 6.1 rule 1: the truth's within
+    ``det_range``, found while reading), both streamed from their bags (bounded memory):
+    one pass for the median sizes, then the evaluator's.  Returns the evaluation, its
+    steps and the scored range (ns)."""
 
     def tracks() -> Iterator[TracksArray]:
         return stream_frames(args.tracks, TRACKS_TOPIC, allow_truncated=args.allow_truncated,
@@ -267,18 +257,21 @@ def _stream_truth_eval(args: argparse.Namespace, x_range: tuple[float, float],
     def truth() -> Iterator[TracksArray]:
         return stream_frames(args.truth, TRUTH_TOPIC, check=False)
 
+    pairs = ScoredPairs(truth, tracks, det_range, f"{args.truth}: no truth on {TRUTH_TOPIC}")
     steps = [0]
 
     def counted() -> Iterator[tuple[TracksArray, TracksArray | None]]:
         steps[0] = 0
-        for pair in frame_pairs(truth, tracks, span)():
+        for pair in pairs():
             steps[0] += 1
             yield pair
 
     sizes = None if args.no_median_size else stream_size_table(tracks())
     ev = stream_evaluation(counted, x_range, per_vehicle=bool(args.plots),
                            tracker_sizes=sizes)
-    return ev, steps[0]
+    if pairs.span is None:           # set by every complete reading
+        raise I24Error(f"{args.truth}: the evaluation ended before the truth did")
+    return ev, steps[0], pairs.span
 
 
 def _cmd_bench(argv: Sequence[str] | None) -> int:

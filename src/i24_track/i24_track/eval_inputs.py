@@ -9,6 +9,7 @@ scores what it was not given would lie.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,6 +60,17 @@ def _bad_rows(frame: TracksArray) -> tuple[np.ndarray, np.ndarray]:
     return nonfinite, negative & ~nonfinite
 
 
+def _all_good(frame: TracksArray) -> bool:
+    """Whether every state is finite with sizes >= 0, by reductions (a sum is finite only
+    if every term is; an overflowing one sends the frame to :func:`_bad_rows`)."""
+    if not len(frame):
+        return True
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = sum(float(getattr(frame, name).sum(dtype=np.float64)) for name in _STATE_FIELDS)
+    return math.isfinite(total) and min(float(getattr(frame, name).min())
+                                        for name in _SIZE_FIELDS) >= 0
+
+
 def _first_bad(path: Path, frame: TracksArray, rows: np.ndarray, what: str) -> str:
     k = int(np.flatnonzero(rows)[0])
     fields = [n for n in _STATE_FIELDS
@@ -95,6 +107,8 @@ def check_frame(path: Path, frame: TracksArray, drop_nonfinite: bool
                 ) -> tuple[TracksArray, int]:
     """``frame`` checked: a negative size raises, a non-finite state raises (or with
     ``drop_nonfinite`` is dropped); returns the frame and the number dropped."""
+    if _all_good(frame):
+        return frame, 0
     nonfinite, negative = _bad_rows(frame)
     if negative.any():
         raise I24Error(_first_bad(path, frame, negative, "a negative"))

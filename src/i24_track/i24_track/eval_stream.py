@@ -19,8 +19,10 @@ from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cdr import decode_tracks
 from i24_msgs_py.errors import FieldError, I24Error
+from i24_msgs_py.prefetch import prefetch
 from i24_track.eval_inputs import check_frame
-from i24_track.metrics.sizes import SIZES, SizeTable, group_ids, sorted_within
+from i24_track.metrics.keyed import DIRECT_IDS
+from i24_track.metrics.sizes import SIZES, SizeTable, group_ids, group_medians
 
 __all__ = ["frame_pairs", "stream_frames", "stream_size_table", "stream_time_range"]
 
@@ -40,7 +42,7 @@ def stream_frames(path: str | Path, topic: str, *, check: bool = True,
     path = Path(path)
     reader = BagReader(path)
     seen = dropped = 0
-    for raw in reader.messages([topic]):
+    for raw in prefetch(reader.messages([topic])):
         try:
             frame = decode_tracks(raw.data)
         except FieldError as exc:
@@ -110,21 +112,16 @@ def stream_size_table(frames: Iterator[TracksArray], chunk: int = _CHUNK_FRAMES
     of ``chunk`` frames ends without it in its last frame.  Exact when each id's states
     are consecutive frames (as :class:`~i24_track.frame_stream.FrameStream` writes them);
     an id back after a gap gets the median of its longest run."""
-    carry_ids, carry = np.zeros(0, np.int64), np.zeros((0, 3), np.float32)
+    carry = _Columns.empty()
     done_ids, done_med, done_n = [], [], []
-    ids_buf: list[np.ndarray] = []
-    size_buf: list[np.ndarray] = []
-    last = np.zeros(0, np.int64)
+    buf = _Columns.empty()
     for k, frame in enumerate(frames, 1):
-        ids_buf.append(frame.ids.astype(np.int64))
-        size_buf.append(np.column_stack([getattr(frame, s) for s in SIZES]))
-        last = ids_buf[-1]
+        buf.append(frame)
         if k % chunk == 0:
-            carry_ids, carry = _settle(carry_ids, carry, ids_buf, size_buf, last,
-                                       (done_ids, done_med, done_n))
-            ids_buf, size_buf = [], []
-    _settle(carry_ids, carry, ids_buf, size_buf, np.zeros(0, np.int64),
-            (done_ids, done_med, done_n))
+            carry = _settle(carry, buf, np.asarray(frame.ids, np.int64),
+                            (done_ids, done_med, done_n))
+            buf = _Columns.empty()
+    _settle(carry, buf, np.zeros(0, np.int64), (done_ids, done_med, done_n))
     ids = np.concatenate(done_ids or [np.zeros(0, np.int64)])
     med = np.concatenate(done_med or [np.zeros((0, 3))])
     n = np.concatenate(done_n or [np.zeros(0, np.int64)])
@@ -134,29 +131,51 @@ def stream_size_table(frames: Iterator[TracksArray], chunk: int = _CHUNK_FRAMES
     return SizeTable(ids[first], med[first, 0], med[first, 1], med[first, 2])
 
 
-def _settle(carry_ids: np.ndarray, carry: np.ndarray, ids_buf: list[np.ndarray],
-            size_buf: list[np.ndarray], last: np.ndarray,
-            done: tuple[list, list, list]) -> tuple[np.ndarray, np.ndarray]:
+class _Columns:
+    """Track ids (int64) and the size columns (float32) of frames, in pieces."""
+
+    def __init__(self, parts: dict[str, list[np.ndarray]]) -> None:
+        self.parts = parts
+
+    @classmethod
+    def empty(cls) -> _Columns:
+        return cls({k: [] for k in ("ids", *SIZES)})
+
+    def append(self, frame: TracksArray) -> None:
+        self.parts["ids"].append(np.asarray(frame.ids).astype(np.int64, copy=False))
+        for k in SIZES:
+            self.parts[k].append(getattr(frame, k))
+
+    def joined(self) -> dict[str, np.ndarray]:
+        """Each column concatenated (ids as int64, sizes as float32)."""
+        out = {"ids": np.concatenate([np.zeros(0, np.int64), *self.parts["ids"]])}
+        for k in SIZES:
+            out[k] = np.concatenate([np.zeros(0, np.float32), *self.parts[k]]) \
+                .astype(np.float32, copy=False)
+        return out
+
+
+def _member(ids: np.ndarray, of: np.ndarray) -> np.ndarray:
+    """(N,) bool ``np.isin(ids, of)``, by a table where the ids are small."""
+    if len(ids) and len(of) and min(ids.min(), of.min()) >= 0 \
+            and max(ids.max(), of.max()) < DIRECT_IDS:
+        mark = np.zeros(int(max(ids.max(), of.max())) + 1, bool)
+        mark[of] = True
+        return mark[ids]
+    return np.isin(ids, of)
+
+
+def _settle(carry: _Columns, buf: _Columns, last: np.ndarray,
+            done: tuple[list, list, list]) -> _Columns:
     """Take the medians of the ids not in ``last`` (the chunk's last frame); carry the rest."""
-    ids = np.concatenate([carry_ids, *ids_buf])
-    sizes = np.concatenate([carry, *size_buf]) if size_buf else carry
-    live = np.isin(ids, last)
-    uniq, med, n = _group_medians(ids[~live], sizes[~live])
-    done[0].append(uniq)
-    done[1].append(med)
-    done[2].append(n)
-    return ids[live], sizes[live]
-
-
-def _group_medians(ids: np.ndarray, values: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per distinct id: the median of each column of ``values`` (float32, as float64: the
-    mean of the two middle values) and the count."""
-    uniq, inverse = group_ids(ids)
+    cols = _Columns({k: carry.parts[k] + buf.parts[k] for k in carry.parts}).joined()
+    live = _member(cols["ids"], last)
+    gone = ~live
+    uniq, inverse = group_ids(cols["ids"][gone])
     counts = np.bincount(inverse, minlength=len(uniq))
-    starts = np.cumsum(counts) - counts
-    med = np.zeros((len(uniq), values.shape[1]))
-    for c in range(values.shape[1]):
-        ordered = sorted_within(values[:, c].astype(np.float32), inverse)
-        med[:, c] = 0.5 * (ordered[starts + (counts - 1) // 2] + ordered[starts + counts // 2])
-    return uniq.astype(np.int64), med, counts
+    med = np.column_stack([group_medians(cols[k][gone], inverse, counts) for k in SIZES]) \
+        if len(uniq) else np.zeros((0, len(SIZES)))
+    done[0].append(uniq.astype(np.int64))
+    done[1].append(med)
+    done[2].append(counts)
+    return _Columns({k: [v[live]] for k, v in cols.items()})

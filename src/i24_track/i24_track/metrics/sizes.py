@@ -12,7 +12,8 @@ import numpy as np
 from i24_msgs_py.arrays import TracksArray
 from i24_track.metrics.keyed import DIRECT_IDS
 
-__all__ = ["SIZES", "SizeTable", "group_ids", "median_size_table", "sorted_within"]
+__all__ = ["SIZES", "SizeTable", "group_ids", "group_medians", "median_size_table",
+           "sorted_within"]
 
 #: The size fields of a TracksArray.
 SIZES = ("length", "width", "height")
@@ -70,18 +71,49 @@ def group_ids(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.unique(ids, return_inverse=True)
 
 
+def _order_bits(values: np.ndarray) -> np.ndarray:
+    """(N,) uint64: float32 ``values``' bits mapped so that unsigned order is float order
+    (every value finite and non-zero)."""
+    bits = values.view(np.uint32)
+    return (bits ^ np.where(bits >> 31, np.uint32(0xFFFFFFFF), np.uint32(0x80000000))) \
+        .astype(np.uint64)
+
+
+def _from_order_bits(low: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`_order_bits` on (N,) uint32, as float64."""
+    return np.where(low >> 31, low ^ np.uint32(0x80000000), ~low).view(np.float32) \
+        .astype(np.float64)
+
+
+def _exact_keys(values: np.ndarray) -> bool:
+    """Whether the 64-bit (group, value) keys order ``values`` as a lexsort would (every
+    value finite and non-zero: -0.0 == 0.0 and NaN last need the lexsort)."""
+    return bool(np.all(np.isfinite(values) & (values != 0)))
+
+
 def sorted_within(values: np.ndarray, group: np.ndarray) -> np.ndarray:
     """float32 ``values`` sorted by (group, value), as float64: one sort of 64-bit keys
     (group, order-preserving bits of the value) where every value is finite and non-zero
     (else, where -0.0 == 0.0 and NaN last matter, a lexsort)."""
-    if not np.all(np.isfinite(values) & (values != 0)):
+    if not _exact_keys(values):
         return values.astype(np.float64)[np.lexsort((values, group))]
-    bits = values.view(np.uint32)
-    bits = bits ^ np.where(bits >> 31, np.uint32(0xFFFFFFFF), np.uint32(0x80000000))
-    key = np.sort((group.astype(np.uint64) << np.uint64(32)) | bits)
-    low = (key & np.uint64(0xFFFFFFFF)).astype(np.uint32)
-    return np.where(low >> 31, low ^ np.uint32(0x80000000), ~low).view(np.float32) \
-        .astype(np.float64)
+    key = np.sort((group.astype(np.uint64) << np.uint64(32)) | _order_bits(values))
+    return _from_order_bits((key & np.uint64(0xFFFFFFFF)).astype(np.uint32))
+
+
+def group_medians(values: np.ndarray, group: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """(U,) float64 median of the float32 ``values`` (N,) of each group 0..U-1 (``group``
+    (N,), ``counts`` (U,) > 0 entries each): the mean of the two middle values, equal to
+    ``sorted_within`` read at the middles, converting only those back from the sort keys."""
+    starts = np.cumsum(counts) - counts
+    lo, hi = starts + (counts - 1) // 2, starts + counts // 2
+    if not _exact_keys(values):
+        ordered = sorted_within(values, group)
+        return 0.5 * (ordered[lo] + ordered[hi])
+    key = np.sort((group.astype(np.uint64) << np.uint64(32)) | _order_bits(values))
+    mask = np.uint64(0xFFFFFFFF)
+    return 0.5 * (_from_order_bits((key[lo] & mask).astype(np.uint32))
+                  + _from_order_bits((key[hi] & mask).astype(np.uint32)))
 
 
 def median_size_table(frames: Iterable[TracksArray]) -> SizeTable:
@@ -93,12 +125,6 @@ def median_size_table(frames: Iterable[TracksArray]) -> SizeTable:
     ids = np.concatenate([np.zeros(0, np.uint64), *parts["ids"]]).astype(np.int64)
     uniq, inverse = group_ids(ids)
     counts = np.bincount(inverse, minlength=len(uniq))
-    starts = np.cumsum(counts) - counts
-    medians = {}
-    for name in SIZES:
-        values = sorted_within(np.concatenate([np.zeros(0, np.float32), *parts[name]])
-                                .astype(np.float32), inverse)
-        medians[name] = 0.5 * (values[starts + (counts - 1) // 2] + values[starts + counts // 2])
+    medians = {name: group_medians(np.concatenate([np.zeros(0, np.float32), *parts[name]])
+                                   .astype(np.float32), inverse, counts) for name in SIZES}
     return SizeTable(uniq.astype(np.int64), **medians)
-
-

@@ -29,6 +29,7 @@ from i24_track.metrics.hota import ALPHAS, HotaResult, hota_from_counts
 from i24_track.metrics.identity import IdentityResult
 from i24_track.metrics.keyed import IdIndex, KeyedSums, pair_key, split_pair_key
 from i24_track.metrics.step_batch import DenseBatch, StepBatch
+from i24_track.sparse_matching import max_weight_total
 
 __all__ = ["DEFAULT_CACHE_BYTES", "StepSource", "StreamScores", "evaluate_stream"]
 
@@ -282,8 +283,7 @@ class _Sequence:
                              gt_count.astype(float), tr_count.astype(float))
         idc = table[:, _ID]
         nz = idc > 0
-        k = max_weight_assignment(gi[nz], ti[nz], idc[nz], n_gt, n_tr)
-        idtp = int(idc[nz][k].sum())
+        idtp = int(max_weight_total(gi[nz], ti[nz], idc[nz], n_gt, n_tr))
         ident = IdentityResult(idtp, self.gt_dets - idtp, self.tr_dets - idtp)
         exact = table[:, _EXACT] > 0
         ids_per_gt = float(exact.sum() / len(np.unique(gi[exact]))) if exact.any() else 0.0
