@@ -134,9 +134,10 @@ def process_name(pid: int) -> str:
 
 # -- the load generator ------------------------------------------------------------------
 
-def generate(folder: Path, seconds: float) -> None:
-    """The generator process: publish every camera's frame at FPS (raw CDR, stamp patched),
-    print one JSON line with what it sent and its CPU."""
+def generate(folder: Path, seconds: float, warmup_s: float) -> None:
+    """The generator process: publish every camera's frame at FPS (raw CDR, stamp patched)
+    for ``warmup_s``, print ``start <stamp ns>``, go on for ``seconds``, print one JSON line
+    with what it sent (warm-up included) and its CPU (without)."""
     import rclpy
 
     from i24_msgs.msg import ImageBoxes
@@ -160,20 +161,24 @@ def generate(folder: Path, seconds: float) -> None:
     while time.monotonic() < deadline and not all(p.get_subscription_count() for p in pubs):
         executor.spin_once(timeout_sec=0.05)
     time.sleep(1.0)
-    print("start", flush=True)
-    cpu0, start, sent = time.process_time(), time.monotonic(), 0
-    for k in range(int(round(seconds * FPS))):
+    warm, total = int(round(warmup_s * FPS)), int(round((warmup_s + seconds) * FPS))
+    start, sent = time.monotonic(), 0
+    for k in range(total):
         wait = start + k / FPS - time.monotonic()
         if wait > 0:
             time.sleep(wait)
-        sec, nanosec = divmod(time.time_ns(), 1_000_000_000)
+        stamp = time.time_ns()
+        if k == warm:
+            print(f"start {stamp}", flush=True)
+            cpu0, t0 = time.process_time(), time.monotonic()
+        sec, nanosec = divmod(stamp, 1_000_000_000)
         for pub, frame in zip(pubs, frames, strict=True):
             struct.pack_into("<iI", frame, 4, sec, nanosec)
             pub.publish(bytes(frame))
             sent += 1
-    wall = time.monotonic() - start
-    print(json.dumps({"sent": sent, "frames": int(round(seconds * FPS)),
-                      "cpu": 100.0 * (time.process_time() - cpu0) / wall}), flush=True)
+    print(json.dumps({"sent": sent, "frames": total - warm,
+                      "cpu": 100.0 * (time.process_time() - cpu0) / (time.monotonic() - t0)}),
+          flush=True)
     executor.shutdown()
     node.destroy_node()
     rclpy.shutdown()
@@ -195,6 +200,7 @@ class Sink:
         rclpy.init()
         self.node = rclpy.create_node("bench_graph_sink")
         self.latencies: list[float] = []
+        self.since_ns = 2**63 - 1     # tracks stamped earlier (the warm-up) are not counted
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.node.create_subscription(Tracks, TRACKS_TOPIC, self.on_tracks,
                                       qos_profile(QosKind.STREAM), raw=True)
@@ -204,7 +210,12 @@ class Sink:
 
     def on_tracks(self, data: bytes) -> None:
         sec, nanosec = struct.unpack_from("<iI", data, 4)
-        self.latencies.append((time.time_ns() - sec * 1_000_000_000 - nanosec) / 1e6)
+        stamp = sec * 1_000_000_000 + nanosec
+        if stamp < self.since_ns:
+            return
+        self.latencies.append((time.time_ns() - stamp) / 1e6)
+        if os.environ.get("BENCH_GRAPH_DEBUG"):
+            print(f"{time.monotonic():.2f} {self.latencies[-1]:.0f}", file=sys.stderr)
 
     def on_diag(self, msg) -> None:
         for status in msg.status:
@@ -223,7 +234,8 @@ class Sink:
         rclpy.shutdown()
 
 
-def run(mode: str, n_cameras: int, seconds: float, executor: str) -> Result:
+def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: str
+        ) -> Result:
     from i24_sim.camera_load import camera_load
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -245,11 +257,14 @@ def run(mode: str, n_cameras: int, seconds: float, executor: str) -> Result:
                     raise RuntimeError(f"graph not up: {graph.stderr.read().decode()[-2000:]}")
                 sink.spin_for(0.1)
             gen = subprocess.Popen([sys.executable, __file__, "--generate", str(folder),
-                                    "--seconds", str(seconds)], stdout=subprocess.PIPE,
-                                   text=True)
-            while gen.stdout.readline().strip() != "start":
+                                    "--seconds", str(seconds), "--warmup", str(warmup_s)],
+                                   stdout=subprocess.PIPE, text=True)
+            line = ""
+            while not line.startswith("start"):
                 if gen.poll() is not None:
                     raise RuntimeError("generator failed before starting")
+                line = gen.stdout.readline().strip()
+            sink.since_ns = int(line.split()[1])
             pids = descendants(graph.pid)
             names = {pid: process_name(pid) for pid in pids}
             cpu0, t0 = cpu_seconds(pids), time.monotonic()
@@ -309,6 +324,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cameras", type=int, nargs="+", default=[24, 96, 192, 294])
     parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--warmup", type=float, default=3.0,
+                        help="seconds of load before the measurement (lost messages of the "
+                        "warm-up still count)")
     parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
     parser.add_argument("--executor", default="events", choices=("events", "single", "multi"))
     parser.add_argument("--json", type=Path)
@@ -320,14 +338,14 @@ def main() -> None:
     configure_ros_environment()
     os.environ.setdefault("ROS_DOMAIN_ID", "78")
     if args.generate:
-        generate(args.generate, args.seconds)
+        generate(args.generate, args.seconds, args.warmup)
         return
     print(f"{'mode':>9} | {'cameras':>7} | {'sent':>7} | {'lost':>5} | {'late':>4} | "
           f"{'p50 ms':>7} | {'p99 ms':>7} | {'gen %':>5} | graph CPU % of a core", flush=True)
     results = []
     for mode in args.modes:
         for n in args.cameras:
-            r = run(mode, n, args.seconds, args.executor)
+            r = run(mode, n, args.seconds, args.warmup, args.executor)
             results.append(r)
             cpu = ", ".join(f"{k} {v:.0f}" for k, v in sorted(r.cpu.items()))
             print(f"{mode:>9} | {n:>7} | {r.sent:>7} | {r.lost + r.steps_missing:>5} | "

@@ -17,6 +17,8 @@ from i24_calib.yellow import YellowLineOffsets
 
 __all__ = ["RoadwayPoints", "RoadwaySystem"]
 
+_PREPARE_POINTS = 8
+
 
 @dataclass(frozen=True)
 class RoadwayPoints:
@@ -92,6 +94,14 @@ class RoadwaySystem:
         reason[np.abs(y_raw) > self.curve.max_offset] = Invalid.TOO_FAR
         reason[~finite] = Invalid.NONFINITE
         return np.where(finite[:, None], out, np.nan), reason
+
+    def prepare(self) -> None:
+        """Build the lookup tables made on first use (the closest-point grid, the median's
+        conditioning, the gamma table) now, by one round trip of a few points: a real-time
+        node calls this at start, so that its first messages do not wait for them."""
+        x = np.linspace(self.curve.u_min, self.curve.u_max, _PREPARE_POINTS)
+        ground, _ = self.roadway_to_state(x, np.full(_PREPARE_POINTS, 12.0))
+        self.state_to_roadway_frames(ground)
 
     def direction_of(self, y: np.ndarray) -> np.ndarray:
         """+1 (EB) where y >= 0, else -1 (WB), as int8."""

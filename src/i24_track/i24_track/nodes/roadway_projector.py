@@ -58,6 +58,7 @@ class RoadwayProjector(Node):
         if not folder:
             raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
         self.base = Calibration.load(folder)
+        self.base.roadway.prepare()   # the first messages should not wait for lookup tables
         self.cameras = [c for c in cameras if c] or self.base.camera_ids
         unknown = sorted(set(self.cameras) - set(self.base.camera_ids))
         if unknown:
