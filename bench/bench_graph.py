@@ -37,7 +37,7 @@ BIN = Path(sys.executable).parent
 FPS = 10.0
 BOXES = 20
 MODES = ("processes", "compose")
-_TAIL_S = 3.0          # after the last frame: let the graph drain, diagnostics arrive
+_TAIL_S = 15.0         # after the last frame: the longest wait for the graph to drain
 _READY_TIMEOUT_S = 90.0
 _TICK = os.sysconf("SC_CLK_TCK")
 
@@ -53,7 +53,7 @@ class Result:
     steps_missing: int
     p50_ms: float
     p99_ms: float
-    cpu: dict[str, float]          # graph process -> % of one core over the run
+    cpu: dict[str, float]          # graph process (executable) -> % of one core over the run
     generator_cpu: float           # % of one core
 
     @property
@@ -64,7 +64,7 @@ class Result:
 
 # -- the graph -------------------------------------------------------------------------
 
-def write_launch(folder: Path, cameras: list[str], executor: str) -> Path:
+def write_launch(folder: Path, cameras: list[str], executor: str, window_s: float) -> Path:
     """A launch file of the graph's nodes for ``cameras`` (calibration in folder/cal)."""
     cal = folder / "cal"
     text = f"""launch:
@@ -86,6 +86,7 @@ def write_launch(folder: Path, cameras: list[str], executor: str) -> Path:
       name: tracker
       param:
         - {{name: expected_cameras, value: {len(cameras)}}}
+        - {{name: latency_window_s, value: {window_s}}}
         - {{name: executor, value: {executor}}}
 """
     path = folder / "graph.launch.yaml"
@@ -226,6 +227,17 @@ class Sink:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.05)
 
+    def drain(self, sent: int, frames: int) -> None:
+        """Spin until the tracker reports every message and every step came (at most
+        ``_TAIL_S``): a loaded machine delays the last diagnostics, not the verdict."""
+        end = time.monotonic() + _TAIL_S
+        while time.monotonic() < end:
+            self.spin_for(0.1)
+            got = int(self.diagnostics.get("tracker", {}).get("messages_in", 0))
+            if got >= sent and len(self.latencies) >= frames:
+                self.spin_for(0.2)
+                return
+
     def close(self) -> None:
         import rclpy
 
@@ -234,8 +246,8 @@ class Sink:
         rclpy.shutdown()
 
 
-def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: str
-        ) -> Result:
+def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: str,
+        window_s: float) -> Result:
     from i24_sim.camera_load import camera_load
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -243,7 +255,7 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
         load = camera_load(n_cameras, BOXES)
         load.calibration.save(folder / "cal")
         np.savez(folder / "frames.npz", classes=load.classes, **load.corners)
-        launch = write_launch(folder, load.camera_ids, executor)
+        launch = write_launch(folder, load.camera_ids, executor, window_s)
         cmd = [str(BIN / "i24-launch"), str(launch)]
         if mode == "compose":
             cmd += ["--compose", "--executor", executor]
@@ -272,7 +284,7 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
                 sink.spin_for(0.1)
             cpu1, wall = cpu_seconds(pids), time.monotonic() - t0
             report = json.loads(gen.stdout.read().strip().splitlines()[-1])
-            sink.spin_for(_TAIL_S)
+            sink.drain(report["sent"], report["frames"])
         finally:
             if gen is not None and gen.poll() is None:
                 gen.kill()
@@ -285,8 +297,7 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
     cpu = {}
     for pid, used in cpu1.items():
         share = 100.0 * (used - cpu0.get(pid, 0.0)) / wall
-        if share >= 0.5:
-            cpu[names[pid]] = cpu.get(names[pid], 0.0) + round(share, 1)
+        cpu[names[pid]] = round(cpu.get(names[pid], 0.0) + share, 1)
     tracker = sink.diagnostics.get("tracker", {})
     got = int(tracker.get("messages_in", 0))
     lat = np.array(sink.latencies) if sink.latencies else np.array([np.nan])
@@ -304,12 +315,13 @@ def plot(results: list[Result], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    for mode in dict.fromkeys(r.mode for r in results):
+    for k, mode in enumerate(dict.fromkeys(r.mode for r in results)):
         rows = [r for r in results if r.mode == mode]
-        ax.plot([r.cameras for r in rows], [r.p99_ms for r in rows], "o-", label=f"{mode} p99")
-        ax.plot([r.cameras for r in rows], [r.p50_ms for r in rows], "o--", alpha=0.6,
+        x = [r.cameras for r in rows]
+        ax.plot(x, [r.p99_ms for r in rows], "o-", color=f"C{k}", label=f"{mode} p99")
+        ax.plot(x, [r.p50_ms for r in rows], "o--", color=f"C{k}", alpha=0.5,
                 label=f"{mode} p50")
-    ax.axhline(250, color="grey", lw=0.8, ls=":")
+    ax.axhline(250, color="grey", lw=0.8, ls=":", label="target p99")
     ax.set_xlabel("cameras at 10 Hz (20 boxes a frame)")
     ax.set_ylabel("frame stamp -> tracks (ms)")
     ax.set_yscale("log")
@@ -329,6 +341,8 @@ def main() -> None:
                         "warm-up still count)")
     parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
     parser.add_argument("--executor", default="events", choices=("events", "single", "multi"))
+    parser.add_argument("--window", type=float, default=0.5,
+                        help="the tracker's latency_window_s (graph.launch.yaml's 0.5)")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--plot", type=Path)
     parser.add_argument("--generate", type=Path, help=argparse.SUPPRESS)
@@ -345,7 +359,7 @@ def main() -> None:
     results = []
     for mode in args.modes:
         for n in args.cameras:
-            r = run(mode, n, args.seconds, args.warmup, args.executor)
+            r = run(mode, n, args.seconds, args.warmup, args.executor, args.window)
             results.append(r)
             cpu = ", ".join(f"{k} {v:.0f}" for k, v in sorted(r.cpu.items()))
             print(f"{mode:>9} | {n:>7} | {r.sent:>7} | {r.lost + r.steps_missing:>5} | "

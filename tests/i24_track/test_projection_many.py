@@ -15,7 +15,7 @@ _COLUMNS = ("x", "y", "length", "width", "height")
 
 @pytest.fixture(scope="module")
 def frames() -> tuple:
-    load = camera_load(9, boxes=12, seed=4, undefined_sides=("P02C02_EB",))
+    load = camera_load(9, boxes=12, seed=4, undefined_sides=("P02C02_EB", "P03C01_WB"))
     rng = np.random.default_rng(1)
     cams, corners, classes = [], [], []
     for k in range(24):   # cameras repeat, some frames empty or malformed

@@ -10,6 +10,7 @@ from typing import Any
 
 __all__ = [
     "DIAGNOSTICS_TOPIC",
+    "FAN_IN_DEPTH",
     "GET_HOMOGRAPHY_SERVICE",
     "HOMOGRAPHY_TOPIC",
     "NAMESPACE",
@@ -33,6 +34,8 @@ TRACK_MARKERS_TOPIC = f"{NAMESPACE}/tracks/markers"
 TRUTH_TOPIC = f"{NAMESPACE}/truth/tracks"    # simulated exact truth (never read by the graph)
 GPS_TOPIC = f"{NAMESPACE}/gps/tracks"        # simulated GPS of the instrumented vehicles
 DIAGNOSTICS_TOPIC = "/diagnostics"
+#: history of the roadway boxes topic: 5 s of 294 cameras at 10 Hz
+FAN_IN_DEPTH = 15_000
 
 _CAMERA = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _PER_CAMERA = re.compile(rf"^{NAMESPACE}/([A-Za-z][A-Za-z0-9_]*)/")
@@ -71,6 +74,8 @@ class QosKind:
 
     SENSOR = "sensor"      # images: best effort, keep last 10
     STREAM = "stream"      # boxes, tracks: reliable, keep last 1000 (nothing dropped at 10 Hz)
+    FAN_IN = "fan_in"      # every camera's roadway boxes on one topic: reliable, keep last
+    #                        FAN_IN_DEPTH (5 s of 294 cameras at 10 Hz: a stall loses nothing)
     LATCHED = "latched"    # homographies: reliable, transient local, keep last 1000
     RECORD = "record"      # recorder subscriptions: reliable, keep all
 
@@ -88,6 +93,7 @@ def qos_profile(kind: str) -> Any:
     table = {
         QosKind.SENSOR: (ReliabilityPolicy.BEST_EFFORT, volatile, HistoryPolicy.KEEP_LAST, 10),
         QosKind.STREAM: (reliable, volatile, HistoryPolicy.KEEP_LAST, 1000),
+        QosKind.FAN_IN: (reliable, volatile, HistoryPolicy.KEEP_LAST, FAN_IN_DEPTH),
         QosKind.LATCHED: (reliable, DurabilityPolicy.TRANSIENT_LOCAL, HistoryPolicy.KEEP_LAST,
                           1000),
         QosKind.RECORD: (reliable, volatile, HistoryPolicy.KEEP_ALL, 1000),

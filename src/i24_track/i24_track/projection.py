@@ -127,36 +127,20 @@ class _SideTable:
 
 
 def _project_side(table: _SideTable, side: np.ndarray, corners: np.ndarray,
-                  heights: np.ndarray, roadway: RoadwaySystem, direction: int) -> RoadwayBoxSet:
-    """Boxes (M, 8, 2) px, each through its side ``side`` (M,) of ``table``, in chunks of
-    :data:`_CHUNK` boxes; a side without a valid homography gives NO_HOMOGRAPHY."""
-    m = len(side)
-    cols = {f.name: [] for f in fields(RoadwayBoxSet)}
-    for lo in range(0, m, _CHUNK):
-        s, c, hc = side[lo:lo + _CHUNK], corners[lo:lo + _CHUNK], heights[lo:lo + _CHUNK]
+                  heights: np.ndarray, roadway: RoadwaySystem) -> RoadwayBoxSet:
+    """Boxes (M, 8, 2) px, each through its side ``side`` (M,) of ``table`` (a side with a
+    valid homography), in chunks of :data:`_CHUNK` boxes."""
+    parts = []
+    for lo in range(0, len(side), _CHUNK):
+        s = side[lo:lo + _CHUNK]
         if (s == s[0]).all():   # one side: its matrices as they are, the common case
             h, p = table.h[s[0]], table.p[s[0]]
         else:
             h, p = np.moveaxis(table.h[s], 0, -1), np.moveaxis(table.p[s], 0, -1)
-        valid = table.valid[s]
-        if not valid.all():
-            h = h if h.ndim == 2 else np.where(valid, h, np.eye(3)[..., None])
-            p = p if p.ndim == 2 else np.where(valid, p, np.eye(3, 4)[..., None])
-        rb = (image_to_roadway_boxes(c, h, p, roadway, hc) if valid.any() else None)
-        for f in fields(RoadwayBoxSet):
-            v = getattr(rb, f.name) if rb is not None else None
-            if f.name == "direction":
-                v = np.full(len(s), direction, np.int8) if v is None else \
-                    np.where(valid, v, np.int8(direction)).astype(np.int8)
-            elif f.name == "reason":
-                v = np.full(len(s), Invalid.NO_HOMOGRAPHY, np.uint8) if v is None else \
-                    np.where(valid, v, np.uint8(Invalid.NO_HOMOGRAPHY)).astype(np.uint8)
-            elif f.name == "height_from_class":
-                v = np.zeros(len(s), bool) if v is None else v & valid
-            else:
-                v = np.full(len(s), np.nan) if v is None else np.where(valid, v, np.nan)
-            cols[f.name].append(v)
-    return RoadwayBoxSet(**{k: np.concatenate(v) if v else np.zeros(0) for k, v in cols.items()})
+        parts.append(image_to_roadway_boxes(corners[lo:lo + _CHUNK], h, p, roadway,
+                                            heights[lo:lo + _CHUNK]))
+    return RoadwayBoxSet(*(np.concatenate([getattr(r, f.name) for r in parts])
+                           for f in fields(RoadwayBoxSet)))
 
 
 def _fallback_heights(views: Sequence[Calibration], counts: np.ndarray,
@@ -199,9 +183,12 @@ def project_frames_corners(camera_ids: Sequence[str], views: Sequence[Calibratio
         table = _SideTable.of(camera_ids, views, d)
         side = np.repeat(table.of_frame, counts)
         has = side >= 0
+        has[has] = table.valid[side[has]]
+        # a side without a homography accepts nothing: its boxes still open say so
+        reasons[(side >= 0) & ~has & (best < 0)] = Invalid.NO_HOMOGRAPHY
         if not has.any():
             continue
-        rb = _project_side(table, side[has], corners[has], heights[has], roadway, d)
+        rb = _project_side(table, side[has], corners[has], heights[has], roadway)
         ok = (rb.reason == 0) & (np.sign(rb.y) == d) & (rb.x >= table.lo[side[has]]) & \
             (rb.x <= table.hi[side[has]])
         open_ = best[has] < 0

@@ -70,7 +70,7 @@ class RoadwayProjector(Node):
         self.diag = Diagnostics(self)
         self.stats = ProjectionStats()
         self.pub = self.create_publisher(RoadwayBoxes, ROADWAY_BOXES_TOPIC,
-                                         qos_profile(QosKind.STREAM))
+                                         qos_profile(QosKind.FAN_IN))
         self.create_subscription(Homography, HOMOGRAPHY_TOPIC, self.on_homography,
                                  qos_profile(QosKind.LATCHED))
         self.inbox = RawInbox(self, ImageBoxes, [boxes_topic(c) for c in self.cameras],

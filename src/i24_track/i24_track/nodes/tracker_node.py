@@ -70,7 +70,7 @@ class TrackerNode(Node):
         most = declare(self, "batch_max_messages", 1000, "a batch this large is taken at "
                        "once", (1, 100_000))
         self.inbox = RawInbox(self, RoadwayBoxes, [ROADWAY_BOXES_TOPIC],
-                              qos_profile(QosKind.STREAM), self.on_batch, period, most)
+                              qos_profile(QosKind.FAN_IN), self.on_batch, period, most)
         self.create_timer(0.05, self.on_idle)
 
     def on_batch(self, batch: list[tuple[int, bytes]]) -> None:
