@@ -9,10 +9,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagWriter
-from i24_msgs_py.topics import TRACKS_TOPIC
+from i24_msgs_py.topics import GPS_TOPIC, TRACKS_TOPIC
+from i24_track.eval_inputs import detections_time_range, load_tracks, load_truth
+from i24_track.evaluate import trajectory_errors
+from i24_track.protocol import GpsProtocol, score_gps
 
 from .conftest import ScenarioRun
 
@@ -144,5 +148,12 @@ def test_gps_protocol_on_the_simulated_fleet(default_run: ScenarioRun, tmp_path:
     gps = json.loads((tmp_path / "g.json").read_text())
     assert gps["protocol"] == "gps" and gps["precision"] > 0.9      # unlabeled not counted
     assert 0.5 < gps["recall"] <= 1.0 and 0.0 < gps["recall_per_gt"] <= 1.0
+    # streamed from the bags (issue #15): the scores of the in-memory protocol
+    x_range = tuple(json.loads((default_run.bag / "manifest.json").read_text())["covered_x_ft"])
+    want, gt, tr = score_gps(load_truth(default_run.bag, GPS_TOPIC), load_tracks(tracks).frames,
+                             detections_time_range(default_run.bag), GpsProtocol(x_range=x_range))
+    errors, _ = trajectory_errors(gt, tr, x_range)
+    for name, value in {**want.__dict__, "x_error_ft": errors.x, "steps": len(gt)}.items():
+        assert gps[name] == pytest.approx(value, abs=1e-9), name
     result = _run(BIN / "i24-eval", tracks, "--gps", tracks)
     assert result.returncode == 2 and "no GPS truth" in result.stderr

@@ -38,17 +38,14 @@ from i24_track.eval_inputs import (
     load_truth,
     write_source,
 )
-from i24_track.eval_stream import stream_frames, stream_size_table
-from i24_track.evaluate import (
-    RoadwayEvaluation,
-    score_tracks,
-    stream_evaluation,
-    trajectory_errors,
-)
+from i24_track.eval_stream import stream_frames
+from i24_track.evaluate import RoadwayEvaluation, score_tracks, stream_evaluation
+from i24_track.gps_stream import GpsEvaluation, stream_score_gps
 from i24_track.plots import error_plot, time_space_plot
 from i24_track.projection import ProjectionStats
 from i24_track.protocol import GpsProtocol, score_gps
 from i24_track.scored_pairs import ScoredPairs, first_state_stamp
+from i24_track.split_sizes import exact_size_table
 from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 
@@ -202,20 +199,16 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
         raise I24Error(f"{args.truth}: no truth on {TRUTH_TOPIC}")
     det_range = detections_time_range(args.detections or truth_bag)
     x_range = _covered(truth_bag, args.x_range)
+    report: dict[str, object] = {}
     if args.gps:
-        loaded = load_tracks(args.tracks, allow_truncated=args.allow_truncated,
-                             drop_nonfinite=args.drop_nonfinite)
-        truth = load_truth(args.gps, gps_topic)
-        protocol = GpsProtocol(x_range=x_range, median_size=not args.no_median_size)
-        scores, truth, tracks = score_gps(truth, loaded.frames, det_range, protocol)
-        errors, per_vehicle = trajectory_errors(truth, tracks, x_range)
-        n_steps, n_dropped, problems = len(truth), loaded.dropped_nonfinite, loaded.problems
+        gps = _stream_gps_eval(args, gps_topic, x_range, det_range,   # type: ignore[arg-type]
+                               report)
+        ev, n_steps, truth, tracks = gps.evaluation, gps.steps, gps.truth, gps.tracks
     else:
-        report: dict[str, object] = {}
         ev, n_steps, span = _stream_truth_eval(args, x_range, det_range, report)
-        scores, errors, per_vehicle = ev.scores, ev.errors, ev.per_vehicle
-        n_dropped = int(report.get("dropped_nonfinite", 0))   # type: ignore[arg-type]
-        problems = report.get("problems", ())
+    scores, errors, per_vehicle = ev.scores, ev.errors, ev.per_vehicle
+    n_dropped = int(report.get("dropped_nonfinite", 0))   # type: ignore[arg-type]
+    problems = report.get("problems", ())
     for problem in problems:   # type: ignore[union-attr]
         print(f"i24-eval: warning: {problem}", file=sys.stderr)
     dropped = f", {n_dropped} non-finite states dropped" if n_dropped else ""
@@ -242,6 +235,29 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
     return 0
 
 
+def _stream_gps_eval(args: argparse.Namespace, topic: str, x_range: tuple[float, float],
+                     det_range: tuple[int, int], report: dict[str, object]) -> GpsEvaluation:
+    """Tracks vs GPS truth with the seed's App. 6.1 protocol, both streamed from their bags
+    (bounded memory, :mod:`i24_track.gps_stream`); with --plots the grid frames are kept."""
+
+    def tracks() -> Iterator[TracksArray]:
+        return stream_frames(args.tracks, TRACKS_TOPIC, allow_truncated=args.allow_truncated,
+                             drop_nonfinite=args.drop_nonfinite, report=report)
+
+    def truth() -> Iterator[TracksArray]:
+        seen: dict[str, object] = {}
+        yield from stream_frames(args.gps, topic, check=False, allow_truncated=True,
+                                 report=seen)
+        problems = seen.get("problems") or ()
+        if problems:
+            raise I24Error(f"{problems[0]}; the truth must be whole")   # type: ignore[index]
+
+    protocol = GpsProtocol(x_range=x_range, median_size=not args.no_median_size)
+    names = (f"{args.gps}: {topic}", f"{args.tracks}: {TRACKS_TOPIC}")
+    return stream_score_gps(truth, tracks, det_range, protocol, names,
+                            per_vehicle=bool(args.plots), keep_frames=bool(args.plots))
+
+
 def _stream_truth_eval(args: argparse.Namespace, x_range: tuple[float, float],
                        det_range: tuple[int, int], report: dict[str, object]
                        ) -> tuple[RoadwayEvaluation, int, tuple[int, int]]:
@@ -266,7 +282,7 @@ def _stream_truth_eval(args: argparse.Namespace, x_range: tuple[float, float],
             steps[0] += 1
             yield pair
 
-    sizes = None if args.no_median_size else stream_size_table(tracks())
+    sizes = None if args.no_median_size else exact_size_table(tracks)
     ev = stream_evaluation(counted, x_range, per_vehicle=bool(args.plots),
                            tracker_sizes=sizes)
     if pairs.span is None:           # set by every complete reading

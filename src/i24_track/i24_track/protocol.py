@@ -36,9 +36,11 @@ __all__ = [
     "eval_grid",
     "frames_time_range",
     "interpolate_frames",
+    "labeled",
     "prepare",
     "score_gps",
     "scored_range",
+    "scoring_x_range",
 ]
 
 #: App. 6.1: "each GPS trajectory is clipped in the X-range [0, 23000]".
@@ -142,21 +144,30 @@ def _iv(t: TracksArray) -> tuple[np.ndarray, ...]:
     return intervals(t.x, t.y, t.length, t.width, t.direction)
 
 
+def labeled(truth: TracksArray, tracks: TracksArray) -> TracksArray:
+    """Rule 6 at one instant: the tracker states that overlap some truth state (IoU > 0);
+    none where the truth holds none."""
+    if not len(truth) or not len(tracks):
+        return tracks.select(np.zeros(len(tracks), bool))
+    _, j, iou = pairwise_iou_sparse(_iv(truth), _iv(tracks))
+    keep = np.zeros(len(tracks), bool)
+    keep[j[iou > 0]] = True
+    return tracks.select(keep)
+
+
 def drop_unlabeled(truth: Sequence[TracksArray], tracks: Sequence[TracksArray]
                    ) -> list[TracksArray]:
     """Rule 6: per instant, the tracker states that overlap some truth state (IoU > 0)."""
     by_stamp = {g.stamp_ns: g for g in truth}
-    out = []
-    for tr in tracks:
-        gt = by_stamp.get(tr.stamp_ns)
-        if gt is None or not len(gt) or not len(tr):
-            out.append(tr.select(np.zeros(len(tr), bool)))
-            continue
-        _, j, iou = pairwise_iou_sparse(_iv(gt), _iv(tr))
-        keep = np.zeros(len(tr), bool)
-        keep[j[iou > 0]] = True
-        out.append(tr.select(keep))
-    return out
+    return [labeled(by_stamp.get(tr.stamp_ns, TracksArray(stamp_ns=tr.stamp_ns)), tr)
+            for tr in tracks]
+
+
+def scoring_x_range(protocol: GpsProtocol) -> tuple[float, float]:
+    """The x range the scores clip both sides to: none where unlabeled states are dropped
+    (rule 6 keeps only states overlapping the truth, already clipped by rule 4), else the
+    protocol's."""
+    return (-np.inf, np.inf) if protocol.unlabeled else protocol.x_range
 
 
 def prepare(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
@@ -180,6 +191,5 @@ def score_gps(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
               ) -> tuple[TrackScores, list[TracksArray], list[TracksArray]]:
     """The whole protocol: scores, and the truth and tracks on the grid (for plots)."""
     gt, tr = prepare(truth, tracks, detections_range, protocol)
-    lo, hi = protocol.x_range
-    seq = roadway_sequence(gt, tr, (-np.inf, np.inf) if protocol.unlabeled else (lo, hi))
+    seq = roadway_sequence(gt, tr, scoring_x_range(protocol))
     return evaluate_tracks(seq, protocol.iou), gt, tr

@@ -90,7 +90,7 @@ class Player(Node):
             qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=durability,
                              history=HistoryPolicy.KEEP_LAST, depth=1000)
             self._pubs[topic] = self.create_publisher(message_class(msgtype), topic, qos)
-        self._clock = self.create_publisher(Clock, "/clock", 10) if options.clock_hz else None
+        self._clock_pub = self.create_publisher(Clock, "/clock", 10) if options.clock_hz else None
 
     @property
     def stopped(self) -> bool:
@@ -135,12 +135,12 @@ class Player(Node):
             self.published += 1
 
     def _sleep_until(self, target: float, t0_bag: int, t0_wall: float) -> None:
-        step = 1.0 / self.options.clock_hz if self._clock else 0.05
+        step = 1.0 / self.options.clock_hz if self._clock_pub else 0.05
         while not self.stopped:
             now = time.monotonic()
-            if self._clock is not None:
+            if self._clock_pub is not None:
                 bag_ns = t0_bag + int((now - t0_wall) * self.options.rate * _NS)
-                self._clock.publish(Clock(clock=_ros_time(bag_ns)))
+                self._clock_pub.publish(Clock(clock=_ros_time(bag_ns)))
             if now >= target:
                 return
             time.sleep(min(step, target - now))
