@@ -18,7 +18,7 @@ left/right are as seen by the driver, so "left" faces the median in both directi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,6 +43,7 @@ TOP = np.array([4, 5, 6, 7])     # ftr ftl btr btl (each above the matching bott
 _BOTTOM, _TOP = slice(0, 4), slice(4, 8)   # the same, as views
 _GAUSS_NEWTON_STEPS = 2
 _MIN_FOOTPRINT_FT2 = 1.0
+_UNSET = np.zeros(0, bool)   # height_from_class not given: none of the boxes
 
 
 @dataclass(frozen=True)
@@ -59,10 +60,10 @@ class StateBoxes:
     footprint: np.ndarray
     height: np.ndarray
     reason: np.ndarray
-    height_from_class: np.ndarray | None = None
+    height_from_class: np.ndarray = field(default_factory=lambda: _UNSET)
 
     def __post_init__(self) -> None:
-        if self.height_from_class is None:
+        if self.height_from_class is _UNSET:
             object.__setattr__(self, "height_from_class", np.zeros(len(self.height), bool))
 
 
@@ -85,10 +86,10 @@ class RoadwayBoxSet:
     height: np.ndarray
     direction: np.ndarray
     reason: np.ndarray
-    height_from_class: np.ndarray | None = None
+    height_from_class: np.ndarray = field(default_factory=lambda: _UNSET)
 
     def __post_init__(self) -> None:
-        if self.height_from_class is None:
+        if self.height_from_class is _UNSET:
             object.__setattr__(self, "height_from_class", np.zeros(len(self.x), bool))
 
 

@@ -313,7 +313,7 @@ class Calibration:
             raise I24Error(f"{where}: bad or missing class_sizes / eb_side / image_scale "
                            f"({exc!r})") from None
         system = RoadwaySystem(curve, eb_side, yellow)
-        return _reported(cls(system, sides, sizes, scale), path)  # type: ignore[arg-type]
+        return _reported(cls(system, sides, sizes, scale), path)
 
 
 def _read_json(path: Path) -> Any:
@@ -337,7 +337,7 @@ def _own_side(name: str, s: Any, where: str) -> CameraSide:
         pts = [None if s.get(k) is None else np.array(s[k], dtype=np.float64).reshape(-1, 2)
                for k in ("image_pts", "state_pts")]
         return CameraSide(camera_id, direction, _from_list(s["h"]), _from_list(s["p"]),
-                          extent, *pts)  # type: ignore[arg-type]
+                          extent, *pts)
     except (KeyError, TypeError, ValueError) as exc:
         raise I24Error(f"{where}: side {name}: bad or missing field ({exc!r})") from None
 

@@ -85,7 +85,7 @@ def _side_rows(cal: Calibration) -> list[dict[str, object]]:
                                   "status": STATUS_OK if side.valid else STATUS_UNDEFINED,
                                   "points": 0, "mean_ft": np.nan, "max_ft": np.nan,
                                   "mean_px": np.nan}
-        if side.image_pts is not None and side.valid:
+        if side.image_pts is not None and side.state_pts is not None and side.valid:
             err_ft = np.linalg.norm(apply_homography(side.h, side.image_pts)[0]
                                     - side.state_pts, axis=1)
             ground = np.column_stack([side.state_pts, np.zeros(len(side.state_pts))])

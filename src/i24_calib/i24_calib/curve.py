@@ -290,7 +290,7 @@ class MedianCurve(BulkFeet):
         range are flagged in ``reason``.
         """
         p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        finite = np.isfinite(p).all(axis=1)
+        finite = np.asarray(np.isfinite(p).all(axis=1))
         p = np.where(finite[:, None], p, self.points[0])  # NaN rows: harmless stand-in
         u = self.initial_guess(p)
         far = finite & np.isnan(u)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -73,15 +73,19 @@ class BulkFeet:
     ds: float
     u0: float
     _coef: np.ndarray
-    _grid: tuple[np.ndarray, np.ndarray, float]
     conditioning: Any
     _sample_tree: Any
-    u_min: float
-    u_max: float
     _eval_xy: Any
     _segment: Any
     _newton: Any
     _result: Any
+    if TYPE_CHECKING:   # MedianCurve's (read-only) properties
+        @property
+        def _grid(self) -> tuple[np.ndarray, np.ndarray, float]: ...
+        @property
+        def u_min(self) -> float: ...
+        @property
+        def u_max(self) -> float: ...
 
     @cached_property
     def _first_step(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:

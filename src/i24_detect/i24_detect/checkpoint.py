@@ -42,8 +42,9 @@ def load_checkpoint(path: str | Path, device: str = "cpu"
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise I24Error(f"{path}: not an {FORMAT} checkpoint")
     try:
-        cfg = DetectorConfig(**{k: tuple(v) if isinstance(v, list) else v
-                                for k, v in doc["config"].items()})
+        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                                  for k, v in doc["config"].items()}
+        cfg = DetectorConfig(**values)
         model = RetinaNet3D(cfg)
         model.load_state_dict(doc["state_dict"])
     except (TypeError, RuntimeError, KeyError) as exc:

@@ -83,6 +83,8 @@ def samples_from_bag(bag: str | Path, size: tuple[int, int] = (480, 270), every:
     vps = {}
     for raw in tqdm(reader.messages(topics), desc="frames", unit="msg", disable=not progress):
         cam = camera_of_topic(raw.topic)
+        if cam is None:
+            raise I24Error(f"{raw.topic}: not a per-camera topic")
         if raw.topic.endswith("boxes_image"):
             truth[cam] = from_msg(reader.decode(raw))
             continue

@@ -92,8 +92,9 @@ def detection_loss(logits: torch.Tensor, regression: torch.Tensor, anchors: torc
         giou = giou + giou_loss(enclosing_boxes(pred), enclosing_boxes(gt)).sum()
         scale = (a[:, 2:4] - a[:, 0:2])[:, None, :]
         corners = corners + ((pred - gt) / scale).pow(2).mean(dim=(1, 2)).sum()
-        if vps[b] is not None:
-            vp = vp + vp_loss(box_params(pred), vps[b]).sum()
+        vps_b = vps[b]
+        if vps_b is not None:
+            vp = vp + vp_loss(box_params(pred), vps_b).sum()
     norm = max(positives, 1)
     focal, giou, corners, vp = focal / norm, giou / norm, corners / norm, vp / norm
     return LossTerms(giou + 2 * corners + focal + vp / 3, focal, giou, corners, vp)

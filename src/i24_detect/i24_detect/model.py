@@ -156,9 +156,12 @@ class RetinaNet3D(nn.Module):
         self.cls_head = _head(config.fpn_channels, config.head_convs, a * c)
         self.reg_head = _head(config.fpn_channels, config.head_convs, a * 8)
         prior = 0.01  # RetinaNet's initial foreground probability
-        nn.init.constant_(self.cls_head[-1].bias, -math.log((1 - prior) / prior))
-        nn.init.zeros_(self.reg_head[-1].weight)
-        nn.init.zeros_(self.reg_head[-1].bias)
+        cls_out, reg_out = self.cls_head[-1], self.reg_head[-1]
+        assert isinstance(cls_out, nn.Conv2d) and isinstance(reg_out, nn.Conv2d)  # _head's
+        assert cls_out.bias is not None and reg_out.bias is not None   # with biases
+        nn.init.constant_(cls_out.bias, -math.log((1 - prior) / prior))
+        nn.init.zeros_(reg_out.weight)
+        nn.init.zeros_(reg_out.bias)
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         if x.ndim != 4 or x.shape[1] != 6:

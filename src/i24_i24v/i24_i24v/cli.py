@@ -107,7 +107,7 @@ class _Importer:
         frames = frames_from_rows(rows, self.origin_ns, str(source))
         folder = self.out / name
         write_frames(folder, GPS_TOPIC, frames)
-        extra = {"source": str(source)}
+        extra: dict[str, Any] = {"source": str(source)}
         if self.det_range is not None:
             extra["detections_range_ns"] = list(self.det_range)
         _manifest(folder, self.id, extra)

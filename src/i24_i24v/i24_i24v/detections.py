@@ -175,7 +175,8 @@ class _StampWriter:
                 return
             self.flush()
         cut = int(np.searchsorted(stamps, stamps[-1]))     # the last stamp may go on
-        bounds = np.flatnonzero(stamps[1:cut] != stamps[:cut - 1]) + 1 if cut else []
+        bounds = (np.flatnonzero(stamps[1:cut] != stamps[:cut - 1]) + 1 if cut
+                  else np.zeros(0, np.int64))
         for a, b in zip(np.r_[0, bounds].tolist(), np.r_[bounds, cut].tolist(), strict=True):
             if b > a:
                 self._write(rows[a:b], int(stamps[a]))

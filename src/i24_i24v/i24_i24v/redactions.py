@@ -25,6 +25,8 @@ _CAMERA = re.compile(r"^P\d{2}C\d{2}$")
 
 
 def _entry(item: Any, where: str) -> dict[str, Any]:
+    start: Any
+    end: Any
     if isinstance(item, dict):
         poly = item.get("points", item.get("polygon"))
         start, end = item.get("start", item.get("start_time")), item.get("end",

@@ -146,6 +146,8 @@ def _write_videos(root: Path, bag: Path, cameras: list[str], progress: bool) -> 
                          unit="frame", disable=not progress):
         cam = camera_of_topic(raw.topic) or ""
         image = cv2.imdecode(np.asarray(msg.data, np.uint8), cv2.IMREAD_COLOR)
+        if image is None:
+            raise I24Error(f"{bag}: {raw.topic}: a frame that is not a readable JPEG")
         stamp = int(msg.header.stamp.sec) * _NS + int(msg.header.stamp.nanosec)
         frames[cam].append((stamp, image))
     (root / "video").mkdir(parents=True, exist_ok=True)

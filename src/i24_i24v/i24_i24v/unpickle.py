@@ -102,7 +102,7 @@ class _Restricted(pickle.Unpickler):
         module = "builtins" if module == "__builtin__" else module   # protocol 2 names
         if (module, name) in _NUMPY_GLOBALS:
             if name == "_frombuffer":
-                return _numeric._frombuffer
+                return _numeric._frombuffer  # type: ignore[attr-defined]
             return getattr(_multiarray if name in ("_reconstruct", "scalar") else np, name)
         if (module, name) == ("_codecs", "encode"):
             return _latin1

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import heapq
 import re
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Generator, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -198,7 +198,7 @@ def _add_stream(container: av.container.OutputContainer, path: Path, codec: str,
                 shape: tuple[int, ...], fps: float,
                 options: Mapping[str, str]) -> av.video.stream.VideoStream:
     try:
-        pix_fmt = _PIX_FMT.get(codec) or av.codec.Codec(codec, "w").video_formats[0].name
+        pix_fmt = _PIX_FMT.get(codec) or (av.codec.Codec(codec, "w").video_formats or [])[0].name
     except (av.codec.codec.UnknownCodecError, TypeError, IndexError):
         raise VideoError(f"{path}: {codec!r} is not a video encoder of this av build "
                          "(try libx264, ffv1, mjpeg or mpeg4)") from None
@@ -208,6 +208,8 @@ def _add_stream(container: av.container.OutputContainer, path: Path, codec: str,
                          f"{width}x{height}")
     stream = container.add_stream(codec, rate=Fraction(fps).limit_denominator(1001),
                                   options=dict(options))
+    if not isinstance(stream, av.video.stream.VideoStream):
+        raise VideoError(f"{path}: {codec!r} is not a video encoder")
     stream.width, stream.height, stream.pix_fmt = width, height, pix_fmt
     # both time bases in ms: with only the stream's, the encoder re-times frames to `rate`
     stream.time_base = _MS
@@ -241,7 +243,8 @@ def _pts_ms(path: Path, pts: int | None, time_base: Fraction | None) -> int:
     return round(pts * time_base / _MS)
 
 
-def read_video(path: str | Path, *, offset_ns: int | None = None) -> Iterator[VideoFrame]:
+def read_video(path: str | Path, *, offset_ns: int | None = None
+               ) -> Generator[VideoFrame, None, None]:
     """Decode a release video frame by frame, in presentation order.
 
     Args:

@@ -311,4 +311,4 @@ def _roadway_boxes_slow(buf: memoryview) -> RoadwayBoxesArray:
         raise
     except Exception as exc:  # rosbags raises plain errors on malformed data
         raise FieldError("RoadwayBoxes", f"not well-formed CDR ({exc})") from None
-    return from_msg(msg)  # type: ignore[no-any-return]
+    return from_msg(msg)

@@ -16,13 +16,15 @@ from __future__ import annotations
 import array
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 
 from i24_msgs_py.arrays import (
     ColumnSpec,
+    Direction,
     HomographyRecord,
+    HomographySource,
     ImageBoxesArray,
     RoadwayBoxesArray,
     TracksArray,
@@ -47,7 +49,7 @@ MSG_TYPES: dict[type, str] = {
     TracksArray: "i24_msgs/msg/Tracks",
     HomographyRecord: "i24_msgs/msg/Homography",
 }
-_BY_NAME = {name.rsplit("/", 1)[-1]: cls for cls, name in MSG_TYPES.items()}
+_BY_NAME: dict[str, Any] = {name.rsplit("/", 1)[-1]: cls for cls, name in MSG_TYPES.items()}
 #: numpy dtype -> ``array.array`` typecode the rosidl setters accept as-is.
 _TYPECODES = {"float32": "f", "float64": "d", "uint8": "B", "int8": "b", "uint64": "Q"}
 _NS = 1_000_000_000
@@ -189,12 +191,13 @@ def from_msg(msg: Any) -> Any:
     if cls is HomographyRecord:
         return HomographyRecord(
             camera_id=msg.camera_id,
-            direction=int(msg.direction),
+            # the container checks both (a FieldError names a bad value)
+            direction=cast(Direction, int(msg.direction)),
             h=np.asarray(msg.h, dtype=np.float64),
             p=np.asarray(msg.p, dtype=np.float64),
             valid_from_ns=stamp_to_ns(msg.valid_from),
             valid_until_ns=stamp_to_ns(msg.valid_until),
-            source=int(msg.source),
+            source=cast(HomographySource, int(msg.source)),
             valid=bool(msg.valid),
         )
     kwargs: dict[str, Any] = {spec.name: _flat(name, spec, getattr(msg, spec.name))

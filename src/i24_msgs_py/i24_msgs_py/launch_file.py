@@ -121,7 +121,7 @@ def _node_specs(body: dict[str, Any], args: dict[str, Any], where: str) -> list[
     if "exec" not in body:
         raise I24Error(f"{where}: node needs 'exec'")
     loop_var = body.get("for_each")
-    values = [None]
+    values: Any = [None]
     if loop_var is not None:
         values = args.get(loop_var)
         if not isinstance(values, list):

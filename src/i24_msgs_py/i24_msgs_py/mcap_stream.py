@@ -162,7 +162,7 @@ def _inflate(kind: str, data: memoryview, size: int, partial: bool) -> bytes:
             if lz4d.eof:
                 return b""
             chunk = pending.pop() if pending else b""
-            return lz4d.decompress(chunk, max_length=n)  # type: ignore[no-any-return]
+            return lz4d.decompress(chunk, max_length=n)
 
         return _blocks(read, size, partial)
     raise _Malformed(f"unsupported compression {kind!r}")

@@ -132,7 +132,8 @@ def builtin_site(cfg: RoadConfig) -> Site:
         for c in range(cfg.cameras_per_pole):
             aim_x = x_pole + (c - (cfg.cameras_per_pole - 1) / 2) * CAMERA_SPREAD_FT
             target, _ = roadway.roadway_to_state(np.array([aim_x]), np.array([10.0]))
-            cam = PinholeCamera.look_at([*base[0], cfg.camera_height_ft], [*target[0], 0.0],
+            cam = PinholeCamera.look_at(np.array([*base[0], cfg.camera_height_ft]),
+                                        np.array([*target[0], 0.0]),
                                         cfg.focal_px, cfg.image_width, cfg.image_height)
             cam_id = f"P{p + 1:02d}C{c + 1:02d}"
             cameras.append(SimCamera(cam_id, p + 1, cam,

@@ -118,7 +118,8 @@ def _image_polys(camera: PinholeCamera, pts: np.ndarray
     pix, depth = camera.project(pts.reshape(-1, 3))
     depth = depth.reshape(-1, 4)
     pix = np.nan_to_num(pix.reshape(-1, 4, 2), nan=-1e5).clip(-1e5, 1e5)
-    return np.round(pix * 4).astype(np.int32), (depth > 1.0).all(axis=1), depth.mean(axis=1)
+    return (np.round(pix * 4).astype(np.int32), np.asarray((depth > 1.0).all(axis=1)),
+            depth.mean(axis=1))
 
 
 def draw_roadside(frame: np.ndarray, roadside: Roadside, camera: PinholeCamera,

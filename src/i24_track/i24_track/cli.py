@@ -15,6 +15,7 @@ import math
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 from i24_calib.calibration import Calibration
 from i24_msgs_py.arrays import TracksArray
@@ -199,7 +200,7 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
         raise I24Error(f"{args.truth}: no truth on {TRUTH_TOPIC}")
     det_range = detections_time_range(args.detections or truth_bag)
     x_range = _covered(truth_bag, args.x_range)
-    report: dict[str, object] = {}
+    report: dict[str, Any] = {}
     if args.gps:
         gps = _stream_gps_eval(args, gps_topic, x_range, det_range,   # type: ignore[arg-type]
                                report)
@@ -207,9 +208,9 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
     else:
         ev, n_steps, span = _stream_truth_eval(args, x_range, det_range, report)
     scores, errors, per_vehicle = ev.scores, ev.errors, ev.per_vehicle
-    n_dropped = int(report.get("dropped_nonfinite", 0))   # type: ignore[arg-type]
+    n_dropped = int(report.get("dropped_nonfinite", 0))
     problems = report.get("problems", ())
-    for problem in problems:   # type: ignore[union-attr]
+    for problem in problems:
         print(f"i24-eval: warning: {problem}", file=sys.stderr)
     dropped = f", {n_dropped} non-finite states dropped" if n_dropped else ""
     print(f"x in {x_range} ft, {n_steps} steps{dropped}: {scores.row()}")

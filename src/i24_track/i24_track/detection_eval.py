@@ -62,7 +62,8 @@ def _boxes(b: RoadwayBoxesArray | TracksArray, sel: np.ndarray | slice = slice(N
     return intervals(b.x[sel], b.y[sel], b.length[sel], b.width[sel], b.direction[sel])
 
 
-def match_frame(dets: RoadwayBoxesArray, truth: TracksArray, truth_mask: np.ndarray,
+def match_frame(dets: RoadwayBoxesArray, truth: TracksArray | RoadwayBoxesArray,
+                truth_mask: np.ndarray,
                 threshold: float = LAX_IOU) -> MatchCounts:
     """Match one frame's detections of a camera-side against the masked truth."""
     gt = np.flatnonzero(truth_mask)

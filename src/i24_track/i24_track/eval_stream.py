@@ -65,7 +65,8 @@ def stream_frames(path: str | Path, topic: str, *, check: bool = True,
 def stream_time_range(path: str | Path, topic: str) -> tuple[int, int] | None:
     """First and last stamp (ns) of the ``topic`` frames holding any state, from each
     message's length field (nothing decoded), or None."""
-    lo = hi = None
+    lo: int | None = None
+    hi: int | None = None
     for raw in BagReader(path).messages([topic]):
         data = raw.data
         (n_frame,) = struct.unpack_from("<I", data, 12)
@@ -76,7 +77,7 @@ def stream_time_range(path: str | Path, topic: str) -> tuple[int, int] | None:
             t = stamp[0] * 1_000_000_000 + stamp[1]
             lo = t if lo is None else min(lo, t)
             hi = t if hi is None else max(hi, t)
-    return None if lo is None else (lo, hi)
+    return None if lo is None or hi is None else (lo, hi)
 
 
 def frame_pairs(truth: Callable[[], Iterator[TracksArray]],
@@ -113,7 +114,9 @@ def stream_size_table(frames: Iterator[TracksArray], chunk: int = _CHUNK_FRAMES
     are consecutive frames (as :class:`~i24_track.frame_stream.FrameStream` writes them);
     an id back after a gap gets the median of its longest run."""
     carry = _Columns.empty()
-    done_ids, done_med, done_n = [], [], []
+    done_ids: list[np.ndarray] = []
+    done_med: list[np.ndarray] = []
+    done_n: list[np.ndarray] = []
     buf = _Columns.empty()
     for k, frame in enumerate(frames, 1):
         buf.append(frame)

@@ -90,7 +90,8 @@ def recall_per_gt(seq: EvalSequence, threshold: float = LAX_IOU) -> float:
         ok = s >= threshold
         rows, _ = sparse_assignment(r[ok], c[ok], 1.0 - s[ok], len(g), len(t))
         matched.append(g[rows])
-    every = np.concatenate([np.asarray(g, np.int64) for g in seq.gt_ids] or [np.zeros(0)])
+    every = np.concatenate([np.asarray(g, np.int64) for g in seq.gt_ids]
+                           or [np.zeros(0, np.int64)])
     if not len(every):
         return 0.0
     ids, total = np.unique(every, return_counts=True)

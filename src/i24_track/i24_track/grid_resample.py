@@ -250,8 +250,8 @@ class _Resampler:
         c.first[new] = t
         c.live = np.concatenate([c.live, new])
         c.prev[slot] = t
-        for k in STATE_COLUMNS:
-            c.state[k][slot] = last[k]
+        for col in STATE_COLUMNS:
+            c.state[col][slot] = last[col]
         self.bridge(t, last["ids"], slot)
 
     def bridge(self, t: int, ids: np.ndarray, slot: np.ndarray) -> None:

@@ -28,6 +28,7 @@ __all__ = ["ProjectionStats", "TimedCalibration", "project_corners", "project_fr
 
 _EXTENT_MARGIN_FT = 20.0
 _CHUNK = 8192   # boxes per vectorized pass (the working set stays in cache)
+_BOX_COLUMNS = ("x", "y", "length", "width", "height")
 
 
 @dataclass
@@ -173,7 +174,10 @@ def project_frames_corners(camera_ids: Sequence[str], views: Sequence[Calibratio
     if int(counts.sum()) != n or len(camera_ids) != len(counts) or len(views) != len(counts):
         raise I24Error(f"project_frames_corners: {len(counts)} frames with {counts.sum()} "
                        f"boxes, {len(camera_ids)} camera ids, {len(views)} views, {n} boxes")
-    roadway = views[0].roadway if views else None
+    if not len(counts):
+        return ({name: np.zeros(0) for name in _BOX_COLUMNS}, np.zeros(0, np.int8),
+                np.zeros(0, bool))
+    roadway = views[0].roadway
     if any(v.roadway is not roadway for v in views):
         raise I24Error("project_frames_corners: views of several roadway systems")
     heights = _fallback_heights(views, counts, classes)
@@ -196,7 +200,7 @@ def project_frames_corners(camera_ids: Sequence[str], views: Sequence[Calibratio
         best[has] = np.where(open_ & ok, k, best[has])
         results[k] = (has, rb)
     keep = best >= 0
-    cols = {name: np.zeros(n) for name in ("x", "y", "length", "width", "height")}
+    cols = {name: np.zeros(n) for name in _BOX_COLUMNS}
     direction = np.zeros(n, np.int8)
     from_class = 0
     for k, (has, rb) in results.items():
@@ -243,10 +247,10 @@ class TimedCalibration:
         if self._bounds is None:
             bounds: dict[str, set[int]] = {}
             for r in self.store.records():
-                edges = bounds.setdefault(r.camera_id, set())
-                edges.add(r.valid_from_ns)
+                marks = bounds.setdefault(r.camera_id, set())
+                marks.add(r.valid_from_ns)
                 if r.valid_until_ns:
-                    edges.add(r.valid_until_ns)
+                    marks.add(r.valid_until_ns)
             self._bounds = {c: sorted(e) for c, e in bounds.items()}
         edges = self._bounds.get(camera_id, [])
         i = bisect.bisect_right(edges, stamp_ns)

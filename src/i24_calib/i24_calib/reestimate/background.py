@@ -119,7 +119,9 @@ class BackgroundAccumulator:
         return self._close(lambda end: True)
 
     def _close(self, due) -> list[Background]:
-        out = []
+        out: list[Background] = []
+        if self._origin is None:   # nothing added yet
+            return out
         step, width = self.config.step_ns, self.config.window_ns
         for k in sorted(self._sums):
             start = self._origin + k * step
@@ -164,6 +166,8 @@ def backgrounds_from_bag(bag: str | Path, camera_ids: Iterable[str] | None = Non
     for raw, msg in tqdm(reader.read(topics), desc="backgrounds", unit="frame",
                          disable=not progress):
         cam = camera_of_topic(raw.topic)
+        if cam is None:
+            raise I24Error(f"{raw.topic}: not a per-camera image topic")
         frame = decode_jpeg(msg.data)
         if frame is None:
             skipped["corrupt_jpeg"] += 1

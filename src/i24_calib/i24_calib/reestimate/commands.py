@@ -9,12 +9,14 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 from i24_calib.calibration import Calibration
 from i24_calib.reestimate.metrics import TrueCameras
 from i24_calib.reestimate.pipeline import METHODS, reestimate
 from i24_calib.reestimate.report import drift_curves, write_report
 from i24_calib.reestimate.series import read_series, write_series
+from i24_msgs_py.arrays import HomographyRecord
 from i24_msgs_py.errors import BagError, I24Error
 
 __all__ = ["add_parsers", "cmd_drift_report", "cmd_reestimate"]
@@ -57,7 +59,7 @@ def cmd_reestimate(args: argparse.Namespace) -> int:
     series, per_side = reestimate(args.bag, cal, [args.method], progress=not args.quiet,
                                   sides=args.side)
     n = write_series(args.out, series[args.method])
-    stats = {name: {"backgrounds": e.tried, "instants": len(e.instants),
+    stats: dict[str, dict[str, Any]] = {name: {"backgrounds": e.tried, "instants": len(e.instants),
                     "sift_matches": len(e.sift), "rejected": dict(e.rejected)}
              for name, e in per_side.items()}
     if args.stats:
@@ -72,7 +74,7 @@ def cmd_reestimate(args: argparse.Namespace) -> int:
 def cmd_drift_report(args: argparse.Namespace) -> int:
     cal = _calibration(args)
     truth = TrueCameras.load(args.bag)
-    series = {"reference": []}
+    series: dict[str, list[HomographyRecord]] = {"reference": []}
     for item in args.series:
         name, sep, path = item.partition("=")
         if not sep or not name or not path:

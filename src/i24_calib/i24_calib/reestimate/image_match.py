@@ -87,7 +87,7 @@ class SiftMatcher:
     def __init__(self, reference: np.ndarray, config: MatchConfig | None = None,
                  mask: np.ndarray | None = None) -> None:
         self.config = config or MatchConfig()
-        self._sift = cv2.SIFT_create(nfeatures=self.config.n_features)
+        self._sift = cv2.SIFT_create(nfeatures=self.config.n_features)  # type: ignore[attr-defined]
         self._flann = cv2.FlannBasedMatcher({"algorithm": 1, "trees": 5}, {"checks": 50})
         self._mask = mask
         self._shape = reference.shape[:2]
@@ -113,8 +113,8 @@ class SiftMatcher:
         good = [m for m, *rest in pairs if rest and m.distance < cfg.ratio * rest[0].distance]
         if len(good) < cfg.min_inliers:
             raise MatchRejected("few_matches", f"{len(good)} < {cfg.min_inliers}")
-        src = np.float32([self._ref_kp[m.queryIdx].pt for m in good])
-        dst = np.float32([kp[m.trainIdx].pt for m in good])
+        src = np.array([self._ref_kp[m.queryIdx].pt for m in good], np.float32)
+        dst = np.array([kp[m.trainIdx].pt for m in good], np.float32)
         g, mask = cv2.findHomography(src, dst, cv2.RANSAC, cfg.ransac_px)
         n_in = 0 if mask is None else int(mask.sum())
         if g is None or n_in < cfg.min_inliers:

@@ -44,7 +44,8 @@ class OnlineCameraEstimator:
                                                  self.counts)
         self._trackers: dict[str, SideTracker] = {}
         self._smoothers = {s.name: OnlineSmoother(self.config.smoothing, LocalFrame.from_points(
-            s.image_pts, s.state_pts) if s.image_pts is not None else LocalFrame.identity())
+            s.image_pts, s.state_pts) if s.image_pts is not None and s.state_pts is not None
+            else LocalFrame.identity())
             for s in self.sides}
 
     def add_frame(self, stamp_ns: int, frame: np.ndarray) -> list[HomographyRecord]:

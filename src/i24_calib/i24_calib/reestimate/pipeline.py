@@ -143,6 +143,8 @@ def series_for(method: str, est: SideEstimates, start_ns: int, end_ns: int,
                config: ReestimationConfig) -> list[HomographyRecord]:
     """The records of ``method`` for one side over [start, end]."""
     side, source = est.side, _SOURCE[method]
+    if side.image_pts is None or side.state_pts is None:
+        raise I24Error(f"side {side.name}: no correspondences to re-estimate from")
     frame = LocalFrame.from_points(side.image_pts, side.state_pts)
     hs = np.array([e.h for e in est.instants]).reshape(-1, 3, 3)
     stamps = np.array([e.stamp_ns for e in est.instants], np.int64)
@@ -173,7 +175,8 @@ def _online(est: SideEstimates, source: HomographySource, config: ReestimationCo
     the homography for each ``step_s`` bin until the next background is due."""
     smoother = OnlineSmoother(config.smoothing, frame)
     horizon = config.online_background.step_ns
-    hs, froms = [], []
+    hs: list[np.ndarray] = []
+    froms: list[int] = []
     for e, avail in zip(est.instants, est.available_ns, strict=True):
         smoother.add(e.stamp_ns / _NS, e.h)
         while froms and froms[-1] >= avail:  # the new instant replaces later bins

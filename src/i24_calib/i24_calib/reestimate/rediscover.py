@@ -135,7 +135,7 @@ def find_quads(image: np.ndarray, config: RediscoveryConfig) -> Quads:
     corners, areas = [], []
     lo, hi = config.min_area_px * k * k, config.max_area_px * k * k
     for c in contours:
-        hull = cv2.convexHull(c).reshape(-1, 2).astype(np.float64)
+        hull: np.ndarray = cv2.convexHull(c).reshape(-1, 2).astype(np.float64)
         hull_area = cv2.contourArea(hull.astype(np.float32))
         if not lo <= hull_area <= hi or len(hull) < 4:
             continue

@@ -11,11 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from i24_calib.calibration import Calibration
+from i24_calib.calibration import Calibration, CameraSide
 from i24_calib.homography_store import HomographyStore
 from i24_calib.reestimate.metrics import TrueCameras, full_drift, region_points, subdrift_ii
 from i24_calib.reestimate.rediscover import InstantEstimate
 from i24_msgs_py.arrays import HomographyRecord
+from i24_msgs_py.errors import I24Error
 
 __all__ = ["DriftCurve", "drift_curves", "plot_drift", "subdrifts", "summarize", "write_report"]
 
@@ -27,6 +28,14 @@ class DriftCurve:
     t_s: np.ndarray
     ft: np.ndarray
     px: np.ndarray
+
+
+def _record(store: HomographyStore, side: CameraSide, stamp_ns: int) -> HomographyRecord:
+    """The record in force for ``side`` at ``stamp_ns`` (a series being scored has one)."""
+    rec = store.lookup(side.camera_id, side.direction, stamp_ns).record
+    if rec is None:
+        raise I24Error(f"side {side.name}: no homography in force at {stamp_ns} ns")
+    return rec
 
 
 def drift_curves(series: Mapping[str, Sequence[HomographyRecord]], calibration: Calibration,
@@ -48,7 +57,7 @@ def drift_curves(series: Mapping[str, Sequence[HomographyRecord]], calibration: 
             region = region_points(side, calibration.roadway)
             ft, px = [], []
             for k in frames:
-                rec = store.lookup(side.camera_id, side.direction, int(stamps[k])).record
+                rec = _record(store, side, int(stamps[k]))
                 d = full_drift(rec.h, truth.at(side.camera_id, int(k)), region)
                 ft.append(d.ft)
                 px.append(d.px)
@@ -69,7 +78,7 @@ def subdrifts(series: Mapping[str, Sequence[HomographyRecord]], calibration: Cal
         for name, insts in instants.items():
             side = calibration.sides[name]
             for e in insts:
-                rec = store.lookup(side.camera_id, side.direction, e.stamp_ns).record
+                rec = _record(store, side, e.stamp_ns)
                 values.append(subdrift_ii(rec.h, e.h, e.image_pts, e.state_pts).ft)
         out[method] = float(np.mean(values)) if values else float("nan")
     return out

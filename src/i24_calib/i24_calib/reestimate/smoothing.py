@@ -209,7 +209,7 @@ class OnlineSmoother:
         local = kernel_estimate(hs, times, stamp_s, SmoothingConfig(
             cfg.max_rel_dev, cfg.step_s, cfg.window_s, max(cfg.max_window_s, 1e12), support,
             cfg.degree))
-        return self.frame.from_local(local)[0]
+        return None if local is None else self.frame.from_local(local)[0]
 
     def predict(self, from_ns: int, horizon_ns: int) -> list[tuple[int, np.ndarray]]:
         """``(bin start ns, H)`` for each ``step_s`` bin of [from, from + horizon), each H the

@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import rclpy
@@ -27,6 +27,8 @@ from i24_msgs_py.signals import Interrupted, StopSignals, install_stop_signals
 from i24_msgs_py.topics import DIAGNOSTICS_TOPIC
 
 __all__ = ["Diagnostics", "ParameterError", "declare", "run_node"]
+
+N = TypeVar("N", bound=Node)
 
 
 class ParameterError(I24Error):
@@ -115,9 +117,9 @@ def decode_counted(msg: Any, diag: Diagnostics) -> Any | None:
         return None
 
 
-def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None = None,
-             on_shutdown: Callable[[Node], None] | None = None,
-             done: Callable[[Node], bool] | None = None) -> int:
+def run_node(prog: str, factory: Callable[[], N], argv: Sequence[str] | None = None,
+             on_shutdown: Callable[[N], None] | None = None,
+             done: Callable[[N], bool] | None = None) -> int:
     """Init rclpy with ``argv`` (``--ros-args`` included), build the node, spin until SIGINT or
     SIGTERM (or until ``done(node)``, for a node that ends by itself), call ``on_shutdown``,
     shut down.  A bad parameter exits 2 with one line.
@@ -153,9 +155,9 @@ def run_node(prog: str, factory: Callable[[], Node], argv: Sequence[str] | None 
     return 0
 
 
-def _spin(node: Node, executor: Executor, stop: StopSignals,
-          on_shutdown: Callable[[Node], None] | None,
-          done: Callable[[Node], bool] | None) -> None:
+def _spin(node: N, executor: Executor, stop: StopSignals,
+          on_shutdown: Callable[[N], None] | None,
+          done: Callable[[N], bool] | None) -> None:
     executor.add_node(node)
     try:
         while not stop.requested and not (done is not None and done(node)):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import array
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -182,7 +182,8 @@ class VideoFolder:
         # i24_msgs_py is the base package: it needs the video core (av, cv2) only here
         from i24_i24v.video import parse_video_name, release_videos
 
-        self.path, self.jpeg_quality, self.problems = Path(path), jpeg_quality, []
+        self.path, self.jpeg_quality = Path(path), jpeg_quality
+        self.problems: list[str] = []
         self._files = {image_topic(parse_video_name(f)[0]): f
                        for f in release_videos(path, cameras)}
 
@@ -190,7 +191,8 @@ class VideoFolder:
         """``{topic: msgtype}`` of the folder's cameras."""
         return dict.fromkeys(self._files, _IMAGE_TYPE)
 
-    def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+    def messages(self, topics: Iterable[str] | None = None
+                 ) -> Generator[RawMessage, None, None]:
         """Yield the frames (of ``topics`` if given) as serialized messages, in stamp order."""
         from i24_i24v.video import encode_jpeg, merge_videos
 

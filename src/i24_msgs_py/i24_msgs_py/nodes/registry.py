@@ -19,7 +19,7 @@ _PATHS = {
 def _loader(path: str) -> Callable[[], type]:
     def load() -> type:
         module, _, name = path.partition(":")
-        return getattr(importlib.import_module(module), name)  # type: ignore[no-any-return]
+        return getattr(importlib.import_module(module), name)
 
     return load
 

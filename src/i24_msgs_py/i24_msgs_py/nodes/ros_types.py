@@ -23,7 +23,7 @@ def message_class(msgtype: str) -> type:
     try:
         pkg, kind, name = msgtype.split("/")
         module = importlib.import_module(f"{pkg}.{kind}")
-        return getattr(module, name)  # type: ignore[no-any-return]
+        return getattr(module, name)
     except (ValueError, ImportError, AttributeError):
         raise UnknownTypeError(msgtype) from None
 

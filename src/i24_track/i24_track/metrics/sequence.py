@@ -54,9 +54,10 @@ class EvalSequence:
         """
         if not len(gt_ids) == len(tracker_ids) == len(pairs):
             raise ValueError("gt_ids, tracker_ids and similarity need one entry per timestep")
-        gt_all = np.unique(np.concatenate([np.asarray(g, np.int64) for g in gt_ids] or [[]]))
+        none = [np.zeros(0, np.int64)]
+        gt_all = np.unique(np.concatenate([np.asarray(g, np.int64) for g in gt_ids] or none))
         tr_all = np.unique(np.concatenate([np.asarray(t, np.int64) for t in tracker_ids]
-                                          or [[]]))
+                                          or none))
         gts, trs, out = [], [], []
         for t, (g, h, (r, c, v)) in enumerate(zip(gt_ids, tracker_ids, pairs, strict=True)):
             g, h = np.asarray(g, np.int64), np.asarray(h, np.int64)

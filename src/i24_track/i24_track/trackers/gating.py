@@ -57,11 +57,9 @@ def gated_costs(tracks: tuple[np.ndarray, ...], boxes: tuple[np.ndarray, ...], m
     tx, ty, tl, tw, td = (np.asarray(a, np.float64) for a in tracks)
     bx, by, bl, bw, bd = (np.asarray(a, np.float64) for a in boxes)
     lagged = speed is not None and lag_s is not None and bool(np.any(lag_s))
-    if lagged:
-        speed, lag_s = np.asarray(speed, np.float64), np.asarray(lag_s, np.float64)
-        reach = float(np.abs(speed).max(initial=0.0) * lag_s.max(initial=0.0))
-    else:
-        reach = 0.0
+    speed = np.asarray(speed if lagged else np.zeros(len(tx)), np.float64)
+    lag_s = np.asarray(lag_s if lagged else np.zeros(len(bx)), np.float64)
+    reach = float(np.abs(speed).max(initial=0.0) * lag_s.max(initial=0.0)) if lagged else 0.0
     if metric == "l2":
         # Distance between footprint centres: unlike the back-bottom-centre it does not jump
         # when a camera misjudges a length (a truncated or far box).
