@@ -173,21 +173,9 @@ def decode_tracks(data: bytes | memoryview) -> TracksArray:
     buf = memoryview(data)
     if len(buf) < 16 or bytes(buf[:2]) != b"\x00\x01":
         raise FieldError("Tracks", "not little-endian CDR (bad encapsulation header)")
-    columns = {}
     try:
         sec, nanosec, n_frame = struct.unpack_from("<iII", buf, 4)
-        pos = 16 + n_frame
-        for name, dtype in _TRACKS_ARRAYS:
-            pos += -(pos - 4) % 4
-            (n,) = struct.unpack_from("<I", buf, pos)
-            pos += 4
-            item = np.dtype(dtype).itemsize
-            if n and item > 4:
-                pos += -(pos - 4) % item
-            if pos + n * item > len(buf):
-                raise FieldError(f"Tracks.{name}", f"has {n} entries but the data is shorter")
-            columns[name] = np.frombuffer(buf, dtype, n, pos)
-            pos += n * item
+        columns = _read_sequences(buf, 16 + n_frame, "Tracks", _TRACKS_ARRAYS)
     except struct.error:
         raise FieldError("Tracks", "truncated") from None
     sizes = {len(v) for v in columns.values()}
@@ -196,6 +184,26 @@ def decode_tracks(data: bytes | memoryview) -> TracksArray:
     # every column is a read-only view of the message in its field's dtype: nothing left
     # for the container's validation to check
     return TracksArray.trusted(stamp_ns=sec * _NS + nanosec, **columns)
+
+
+def _read_sequences(buf: memoryview, pos: int, owner: str,
+                    arrays: tuple[tuple[str, str], ...]) -> dict[str, np.ndarray]:
+    """The sequences ``arrays`` (name, little-endian dtype) of a message from offset
+    ``pos`` on, each a read-only view of ``buf``: a uint32 count aligned to 4, its values
+    aligned to their size.  Raises FieldError (or struct.error when the counts run out)."""
+    columns = {}
+    for name, dtype in arrays:
+        pos += -(pos - 4) % 4
+        (n,) = struct.unpack_from("<I", buf, pos)
+        pos += 4
+        item = np.dtype(dtype).itemsize
+        if n and item > 4:
+            pos += -(pos - 4) % item
+        if pos + n * item > len(buf):
+            raise FieldError(f"{owner}.{name}", f"has {n} entries but the data is shorter")
+        columns[name] = np.frombuffer(buf, dtype, n, pos)
+        pos += n * item
+    return columns
 
 
 def decode_image_boxes(data: bytes | memoryview) -> ImageBoxesArray:
@@ -269,7 +277,6 @@ def decode_roadway_boxes(data: bytes | memoryview) -> RoadwayBoxesArray:
     buf = memoryview(data)
     if len(buf) < 16 or bytes(buf[:2]) != b"\x00\x01":
         return _roadway_boxes_slow(buf)
-    columns: dict[str, np.ndarray] = {}
     try:
         sec, nanosec, n_frame = struct.unpack_from("<iII", buf, 4)
         pos = 16 + n_frame + (-n_frame % 4)
@@ -283,18 +290,9 @@ def decode_roadway_boxes(data: bytes | memoryview) -> RoadwayBoxesArray:
                 return _roadway_boxes_slow(buf)   # boxes of several cameras
             camera = one[4:3 + n_cam].decode()
             pos += len(one) * n
-        for name, dtype in _ROADWAY_ARRAYS:
-            pos += -(pos - 4) % 4
-            (count,) = struct.unpack_from("<I", buf, pos)
-            pos += 4
-            item = np.dtype(dtype).itemsize
-            if count and item > 4:
-                pos += -(pos - 4) % item
-            if count != n or pos + n * item > len(buf):
-                raise FieldError(f"RoadwayBoxes.{name}", f"has {count} entries for {n} boxes "
-                                 "or the data is shorter")
-            columns[name] = np.frombuffer(buf, dtype, n, pos)
-            pos += n * item
+        columns = _read_sequences(buf, pos, "RoadwayBoxes", _ROADWAY_ARRAYS)
+        if any(len(v) != n for v in columns.values()):
+            raise FieldError("RoadwayBoxes", f"its arrays differ from its {n} camera ids")
     except (struct.error, UnicodeDecodeError):
         raise FieldError("RoadwayBoxes", "truncated or not UTF-8") from None
     return RoadwayBoxesArray.trusted(stamp_ns=sec * _NS + nanosec,
