@@ -36,6 +36,7 @@ import numpy as np
 BIN = Path(sys.executable).parent
 FPS = 10.0
 BOXES = 20
+BATCH_TOPIC = "/i24/boxes_image_batch"
 MODES = ("processes", "compose")
 _TAIL_S = 15.0         # after the last frame: the longest wait for the graph to drain
 _READY_TIMEOUT_S = 90.0
@@ -64,9 +65,18 @@ class Result:
 
 # -- the graph -------------------------------------------------------------------------
 
-def write_launch(folder: Path, cameras: list[str], executor: str, window_s: float) -> Path:
+def batch_topics(n_cameras: int, group: int) -> list[str]:
+    """The ImageBoxesBatch topics of generators of ``group`` cameras each (none for 0)."""
+    return [f"{BATCH_TOPIC}/g{k}" for k in range(-(-n_cameras // group))] if group else []
+
+
+def write_launch(folder: Path, cameras: list[str], executor: str, window_s: float,
+                 group: int) -> Path:
     """A launch file of the graph's nodes for ``cameras`` (calibration in folder/cal)."""
     cal = folder / "cal"
+    topics = batch_topics(len(cameras), group)
+    multi = (f"        - {{name: multi_camera_topics, value: [{', '.join(topics)}]}}\n"
+             if topics else "")
     text = f"""launch:
   - node:
       exec: i24-homography-server
@@ -80,7 +90,7 @@ def write_launch(folder: Path, cameras: list[str], executor: str, window_s: floa
       param:
         - {{name: calibration, value: {cal}}}
         - {{name: cameras, value: [{', '.join(cameras)}]}}
-        - {{name: executor, value: {executor}}}
+{multi}        - {{name: executor, value: {executor}}}
   - node:
       exec: i24-tracker
       name: tracker
@@ -135,13 +145,14 @@ def process_name(pid: int) -> str:
 
 # -- the load generator ------------------------------------------------------------------
 
-def generate(folder: Path, seconds: float, warmup_s: float) -> None:
+def generate(folder: Path, seconds: float, warmup_s: float, group: int) -> None:
     """The generator process: publish every camera's frame at FPS (raw CDR, stamp patched)
     for ``warmup_s``, print ``start <stamp ns>``, go on for ``seconds``, print one JSON line
-    with what it sent (warm-up included) and its CPU (without)."""
+    with what it sent (warm-up included) and its CPU (without).  ``group`` > 0: one
+    ImageBoxesBatch per ``group`` cameras and frame instead (a multi-camera detector)."""
     import rclpy
 
-    from i24_msgs.msg import ImageBoxes
+    from i24_msgs.msg import ImageBoxes, ImageBoxesBatch
     from i24_msgs_py.cdr import encode_image_boxes_columns
     from i24_msgs_py.nodes.executors import make_executor
     from i24_msgs_py.topics import QosKind, boxes_topic, qos_profile
@@ -152,10 +163,17 @@ def generate(folder: Path, seconds: float, warmup_s: float) -> None:
     rclpy.init()
     node = rclpy.create_node("bench_graph_generator")
     qos = qos_profile(QosKind.STREAM)
-    pubs = [node.create_publisher(ImageBoxes, boxes_topic(c), qos) for c in cams]
-    frames = [bytearray(encode_image_boxes_columns(0, c, load[c], classes,
-                                                   np.full(len(classes), 0.9)))
-              for c in cams]
+    conf = np.full(len(classes), 0.9)
+    if group:
+        groups = [cams[k:k + group] for k in range(0, len(cams), group)]
+        pubs = [node.create_publisher(ImageBoxesBatch, t, qos)
+                for t in batch_topics(len(cams), group)]
+        frames = [_Batch(g, np.concatenate([load[c] for c in g]), np.tile(classes, len(g)),
+                         np.tile(conf, len(g))) for g in groups]
+    else:
+        pubs = [node.create_publisher(ImageBoxes, boxes_topic(c), qos) for c in cams]
+        frames = [_Frame(encode_image_boxes_columns(0, c, load[c], classes, conf))
+                  for c in cams]
     executor = make_executor("events")
     executor.add_node(node)
     deadline = time.monotonic() + _READY_TIMEOUT_S
@@ -172,17 +190,44 @@ def generate(folder: Path, seconds: float, warmup_s: float) -> None:
         if k == warm:
             print(f"start {stamp}", flush=True)
             cpu0, t0 = time.process_time(), time.monotonic()
-        sec, nanosec = divmod(stamp, 1_000_000_000)
         for pub, frame in zip(pubs, frames, strict=True):
-            struct.pack_into("<iI", frame, 4, sec, nanosec)
-            pub.publish(bytes(frame))
-            sent += 1
+            pub.publish(frame.at(stamp))
+            sent += frame.cameras
     print(json.dumps({"sent": sent, "frames": total - warm,
                       "cpu": 100.0 * (time.process_time() - cpu0) / (time.monotonic() - t0)}),
           flush=True)
     executor.shutdown()
     node.destroy_node()
     rclpy.shutdown()
+
+
+class _Frame:
+    """One camera's pre-encoded ImageBoxes; only the stamp changes."""
+
+    cameras = 1
+
+    def __init__(self, data: bytes) -> None:
+        self.data = bytearray(data)
+
+    def at(self, stamp_ns: int) -> bytes:
+        struct.pack_into("<iI", self.data, 4, *divmod(stamp_ns, 1_000_000_000))
+        return bytes(self.data)
+
+
+class _Batch:
+    """Several cameras' frames as one ImageBoxesBatch, encoded per stamp."""
+
+    def __init__(self, cams: list[str], corners: np.ndarray, classes: np.ndarray,
+                 conf: np.ndarray) -> None:
+        self.cams, self.corners, self.classes, self.conf = cams, corners, classes, conf
+        self.cameras = len(cams)
+        self.counts = np.full(len(cams), len(classes) // len(cams))
+
+    def at(self, stamp_ns: int) -> bytes:
+        from i24_msgs_py.cdr import encode_image_boxes_batch
+
+        return encode_image_boxes_batch(stamp_ns, self.cams, np.full(self.cameras, stamp_ns),
+                                        self.counts, self.corners, self.classes, self.conf)
 
 
 # -- one run ---------------------------------------------------------------------------
@@ -247,7 +292,7 @@ class Sink:
 
 
 def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: str,
-        window_s: float) -> Result:
+        window_s: float, group: int = 0) -> Result:
     from i24_sim.camera_load import camera_load
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -255,7 +300,7 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
         load = camera_load(n_cameras, BOXES)
         load.calibration.save(folder / "cal")
         np.savez(folder / "frames.npz", classes=load.classes, **load.corners)
-        launch = write_launch(folder, load.camera_ids, executor, window_s)
+        launch = write_launch(folder, load.camera_ids, executor, window_s, group)
         cmd = [str(BIN / "i24-launch"), str(launch)]
         if mode == "compose":
             cmd += ["--compose", "--executor", executor]
@@ -269,7 +314,8 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
                     raise RuntimeError(f"graph not up: {graph.stderr.read().decode()[-2000:]}")
                 sink.spin_for(0.1)
             gen = subprocess.Popen([sys.executable, __file__, "--generate", str(folder),
-                                    "--seconds", str(seconds), "--warmup", str(warmup_s)],
+                                    "--seconds", str(seconds), "--warmup", str(warmup_s),
+                                    "--batch-cameras", str(group)],
                                    stdout=subprocess.PIPE, text=True)
             line = ""
             while not line.startswith("start"):
@@ -343,6 +389,9 @@ def main() -> None:
     parser.add_argument("--executor", default="events", choices=("events", "single", "multi"))
     parser.add_argument("--window", type=float, default=0.5,
                         help="the tracker's latency_window_s (graph.launch.yaml's 0.5)")
+    parser.add_argument("--batch-cameras", type=int, default=0,
+                        help="publish one ImageBoxesBatch per this many cameras (a "
+                        "multi-camera detector process) instead of per-camera messages")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--plot", type=Path)
     parser.add_argument("--generate", type=Path, help=argparse.SUPPRESS)
@@ -352,14 +401,15 @@ def main() -> None:
     configure_ros_environment()
     os.environ.setdefault("ROS_DOMAIN_ID", "78")
     if args.generate:
-        generate(args.generate, args.seconds, args.warmup)
+        generate(args.generate, args.seconds, args.warmup, args.batch_cameras)
         return
     print(f"{'mode':>9} | {'cameras':>7} | {'sent':>7} | {'lost':>5} | {'late':>4} | "
           f"{'p50 ms':>7} | {'p99 ms':>7} | {'gen %':>5} | graph CPU % of a core", flush=True)
     results = []
     for mode in args.modes:
         for n in args.cameras:
-            r = run(mode, n, args.seconds, args.warmup, args.executor, args.window)
+            r = run(mode, n, args.seconds, args.warmup, args.executor, args.window,
+                    args.batch_cameras)
             results.append(r)
             cpu = ", ".join(f"{k} {v:.0f}" for k, v in sorted(r.cpu.items()))
             print(f"{mode:>9} | {n:>7} | {r.sent:>7} | {r.lost + r.steps_missing:>5} | "

@@ -8,6 +8,7 @@ find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ImageBoxes.msg"
+  "msg/ImageBoxesBatch.msg"
   "msg/RoadwayBoxes.msg"
   "msg/Tracks.msg"
   "msg/Homography.msg"

@@ -4,6 +4,7 @@ from_msg."""
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -15,9 +16,11 @@ from i24_msgs_py.cdr import (
     decode_image_boxes,
     decode_roadway_boxes,
     decode_tracks,
+    encode_image_boxes_batch,
     encode_image_boxes_columns,
     encode_roadway_columns,
     encode_tracks,
+    image_boxes_batch_frames,
     image_boxes_columns,
 )
 from i24_msgs_py.convert import TypestoreBackend, from_msg, to_msg
@@ -245,3 +248,46 @@ def test_tracks_bytes_equal_the_reference_serializer(store, n: int) -> None:
     want = bytes(store.serialize_cdr(to_msg(tracks, TypestoreBackend(store)), TRACKS))
     assert encode_tracks(tracks) == want
     np.testing.assert_array_equal(decode_tracks(want).ids, tracks.ids)
+
+
+IMAGE_BOXES_BATCH = "i24_msgs/msg/ImageBoxesBatch"
+
+
+@pytest.mark.parametrize("counts", [[], [0], [3], [2, 0, 5], [1, 1, 1, 4]])
+def test_image_boxes_batch_equals_the_reference_and_reads_back(store, counts: list[int]) -> None:
+    n, f = sum(counts), len(counts)
+    corners, classes, conf = _columns(n, seed=n + f)
+    cams = [f"P{k:02d}C0{k % 3 + 1}" + "x" * (k % 3) for k in range(f)]
+    stamps = STAMP + 33_333_333 * np.arange(f)
+    got = encode_image_boxes_batch(STAMP, cams, stamps, np.array(counts, np.uint32), corners,
+                                   classes, conf)
+    t = store.types
+    msg = t[IMAGE_BOXES_BATCH](
+        header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](
+            sec=STAMP // 10**9, nanosec=STAMP % 10**9), frame_id=""),
+        camera_ids=cams, stamps=[t["builtin_interfaces/msg/Time"](
+            sec=int(s) // 10**9, nanosec=int(s) % 10**9) for s in stamps],
+        counts=np.array(counts, np.uint32), corners=corners.astype(np.float32).reshape(-1),
+        classes=classes.astype(np.uint8), confidences=conf.astype(np.float32))
+    assert got == bytes(store.serialize_cdr(msg, IMAGE_BOXES_BATCH))
+    frames = image_boxes_batch_frames(got)
+    assert [(fr[0], fr[1], len(fr[3])) for fr in frames] == list(zip(
+        stamps.tolist(), cams, counts, strict=True))
+    if n:
+        np.testing.assert_array_equal(np.concatenate([fr[2] for fr in frames]),
+                                      corners.astype(np.float32))
+        np.testing.assert_array_equal(np.concatenate([fr[4] for fr in frames]),
+                                      conf.astype(np.float32))
+
+
+def test_a_batch_whose_counts_disagree_is_a_field_error() -> None:
+    corners, classes, conf = _columns(4)
+    data = encode_image_boxes_batch(STAMP, ["P01C01"], np.array([STAMP]), np.array([4]),
+                                    corners, classes, conf)
+    bad = bytearray(data)
+    at = data.index(struct.pack("<I", 4) + struct.pack("<I", 64))   # counts[0], then corners
+    bad[at:at + 4] = struct.pack("<I", 5)
+    with pytest.raises(FieldError, match="ImageBoxesBatch"):
+        image_boxes_batch_frames(bytes(bad))
+    with pytest.raises(FieldError, match="ImageBoxesBatch"):
+        image_boxes_batch_frames(data[:30])

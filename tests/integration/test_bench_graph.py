@@ -34,3 +34,16 @@ def test_bench_graph_runs_both_modes_without_loss(tmp_path: Path, ros_domain: in
     assert rows[0]["cpu"].keys() >= {"i24-roadway-projector", "i24-tracker"}
     assert "i24-launch" in rows[1]["cpu"]
     assert (tmp_path / "graph.png").stat().st_size > 0
+
+
+def test_bench_graph_runs_multi_camera_batches_without_loss(tmp_path: Path,
+                                                            ros_domain: int) -> None:
+    out = tmp_path / "graph.json"
+    proc = subprocess.run(
+        [sys.executable, str(BENCH), "--cameras", "5", "--seconds", "2", "--warmup", "1",
+         "--modes", "processes", "--batch-cameras", "2", "--window", "3", "--json", str(out)],
+        capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    (r,) = json.loads(out.read_text())
+    assert r["sent"] == 5 * 30                   # camera frames, in 3 batches a frame
+    assert r["lost"] == 0 and r["late"] == 0 and r["steps_missing"] == 0

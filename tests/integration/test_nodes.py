@@ -119,3 +119,38 @@ def test_tracker_steps_unsynchronized_cameras_at_each_box_stamp(ros: None) -> No
         assert position_error(trajectories, x0, float(speed)) < 0.5
     finally:
         node.destroy_node()
+
+
+def test_projector_takes_multi_camera_batches_as_their_frames(
+        ros: None, tmp_path: Path, circle_calibration: Calibration) -> None:
+    from i24_msgs_py.arrays import Direction, HomographyRecord
+    from i24_msgs_py.cdr import encode_image_boxes_batch, encode_image_boxes_columns
+    from i24_track.nodes.roadway_projector import RoadwayProjector
+
+    circle_calibration.save(tmp_path / "cal")
+    node = RoadwayProjector("projector_multi", parameter_overrides=[
+        Parameter("calibration", value=str(tmp_path / "cal")),
+        Parameter("cameras", value=["P01C01"]),
+        Parameter("multi_camera_topics", value=["/i24/boxes_image_batch/test"])])
+    try:
+        for d in (Direction.EB, Direction.WB):
+            side = circle_calibration.side("P01C01", int(d))
+            node.on_homography(to_msg(HomographyRecord("P01C01", d, side.h, side.p)))
+        corners, _ = circle_calibration.roadway_to_image(
+            "P01C01", 1, np.array([2250.0, 2270.0, 2290.0]), np.array([30.0, 42.0, 18.0]),
+            np.full(3, 15.0), np.full(3, 6.0), np.full(3, 5.0), np.ones(3))
+        classes, conf = np.zeros(3, np.uint8), np.full(3, 0.9, np.float32)
+        sent: list[bytes] = []
+        node.pub.publish = sent.append            # what the node would put on the wire
+        node.on_batch([(0, encode_image_boxes_columns(10, "P01C01", corners[:2], classes[:2],
+                                                      conf[:2])),
+                       (0, encode_image_boxes_columns(20, "P01C01", corners[2:], classes[2:],
+                                                      conf[2:]))])
+        singles, sent[:] = list(sent), []
+        node.on_multi([(0, encode_image_boxes_batch(30, ["P01C01", "P01C01"],
+                                                    np.array([10, 20]), np.array([2, 1]),
+                                                    corners, classes, conf))])
+        assert sent == singles and len(sent) == 2
+        assert node.diag.counts["multi_messages_in"] == 1
+    finally:
+        node.destroy_node()

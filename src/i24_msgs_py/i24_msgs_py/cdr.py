@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import functools
 import struct
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -21,8 +21,9 @@ from i24_msgs_py.arrays import ImageBoxesArray, RoadwayBoxesArray, TracksArray
 from i24_msgs_py.errors import FieldError
 
 __all__ = ["decode_image_boxes", "decode_roadway_boxes", "decode_tracks",
-           "encode_image_boxes_columns", "encode_roadway_boxes", "encode_roadway_columns",
-           "encode_tracks", "image_boxes_columns"]
+           "encode_image_boxes_batch", "encode_image_boxes_columns", "encode_roadway_boxes",
+           "encode_roadway_columns", "encode_tracks", "image_boxes_batch_frames",
+           "image_boxes_columns"]
 
 _NS = 1_000_000_000
 _PAD = tuple(b"\x00" * k for k in range(8))
@@ -77,15 +78,16 @@ def _header(stamp_ns: int, frame_id: str) -> bytes:
 
 
 def _with_sequences(parts: list[bytes], owner: str, arrays: tuple[tuple[str, str], ...],
-                    columns: Mapping[str, np.ndarray], n: int) -> bytes:
+                    columns: Mapping[str, np.ndarray], n: int | None) -> bytes:
     """``parts`` (the encapsulation, then fields that end 4-aligned) followed by one
-    sequence of ``n`` values per ``(name, dtype)`` of ``arrays``, each aligned as CDR wants."""
-    count = struct.pack("<I", n)
+    sequence per ``(name, dtype)`` of ``arrays``, each aligned as CDR wants: of ``n`` values
+    each, or (``n`` None) of however many each column has."""
     size = sum(len(p) for p in parts) - 4            # offsets count after the encapsulation
     for name, dtype in arrays:
-        values = np.ascontiguousarray(columns[name], dtype)
-        if len(values) != n:
+        values = np.ascontiguousarray(columns[name], dtype).reshape(-1)
+        if n is not None and len(values) != n:
             raise FieldError(f"{owner}.{name}", f"has {len(values)} entries, expected {n}")
+        count = struct.pack("<I", len(values))
         item = values.itemsize
         pad = -size % 4
         parts += [_PAD[pad], count]
@@ -95,7 +97,7 @@ def _with_sequences(parts: list[bytes], owner: str, arrays: tuple[tuple[str, str
             parts.append(_PAD[pad])
             size += pad
         parts.append(values.tobytes())
-        size += n * item
+        size += len(values) * item
     return b"".join(parts)
 
 
@@ -310,3 +312,74 @@ def _roadway_boxes_slow(buf: memoryview) -> RoadwayBoxesArray:
     except Exception as exc:  # rosbags raises plain errors on malformed data
         raise FieldError("RoadwayBoxes", f"not well-formed CDR ({exc})") from None
     return from_msg(msg)
+
+
+_BATCH_ARRAYS = (("counts", "<u4"), ("corners", "<f4"), ("classes", "u1"),
+                 ("confidences", "<f4"))
+_STAMP = np.dtype([("sec", "<i4"), ("nanosec", "<u4")])
+
+
+def encode_image_boxes_batch(stamp_ns: int, camera_ids: Sequence[str], stamps_ns: np.ndarray,
+                             counts: np.ndarray, corners: np.ndarray, classes: np.ndarray,
+                             confidences: np.ndarray) -> bytes:
+    """``i24_msgs/msg/ImageBoxesBatch`` as little-endian CDR bytes: F frames (``camera_ids``,
+    ``stamps_ns`` (F,) capture times, ``counts`` (F,) boxes each), their N boxes in frame
+    order (``corners`` (N, 8, 2) px, ``classes`` (N,), ``confidences`` (N,))."""
+    f, n = len(camera_ids), int(np.sum(counts))
+    if len(stamps_ns) != f or len(counts) != f or len(corners) != n or \
+            len(classes) != n or len(confidences) != n:
+        raise FieldError("ImageBoxesBatch", f"{f} camera ids, {len(stamps_ns)} stamps, "
+                         f"{len(counts)} counts; {n} boxes counted, {len(corners)} corners, "
+                         f"{len(classes)} classes, {len(confidences)} confidences")
+    stamps = np.zeros(f, _STAMP)
+    stamps["sec"], stamps["nanosec"] = np.divmod(np.asarray(stamps_ns, np.int64), _NS)
+    parts = [_header(stamp_ns, ""), struct.pack("<I", f),
+             *(_cdr_string(c) for c in camera_ids), struct.pack("<I", f), stamps.tobytes()]
+    columns = {"counts": counts, "corners": corners, "classes": classes,
+               "confidences": confidences}
+    return _with_sequences(parts, "ImageBoxesBatch", _BATCH_ARRAYS, columns, None)
+
+
+def image_boxes_batch_frames(data: bytes | memoryview
+                             ) -> list[tuple[int, str, np.ndarray, np.ndarray, np.ndarray]]:
+    """``ImageBoxesBatch`` little-endian CDR bytes as its frames, each as
+    :func:`image_boxes_columns` gives one ImageBoxes: ``(stamp_ns, camera_id, corners
+    (n, 8, 2), classes (n,), confidences (n,))``, read-only views of ``data`` (a loop per
+    frame, none per box).
+
+    Raises:
+        FieldError: not a well-formed ImageBoxesBatch (names the field).
+    """
+    buf = memoryview(data)
+    if len(buf) < 16 or bytes(buf[:2]) != b"\x00\x01":
+        raise FieldError("ImageBoxesBatch", "not little-endian CDR (bad encapsulation header)")
+    try:
+        (n_frame,) = struct.unpack_from("<I", buf, 12)
+        pos = 16 + n_frame + (-n_frame % 4)
+        (f,) = struct.unpack_from("<I", buf, pos)
+        pos += 4
+        cameras = []
+        for _ in range(f):
+            (k,) = struct.unpack_from("<I", buf, pos)
+            cameras.append(bytes(buf[pos + 4:pos + 3 + k]).decode())
+            pos += 4 + k + (-k % 4)
+        (f_stamps,) = struct.unpack_from("<I", buf, pos)
+        stamps = np.frombuffer(buf, _STAMP, f_stamps, pos + 4)
+        cols = _read_sequences(buf, pos + 4 + f_stamps * _STAMP.itemsize, "ImageBoxesBatch",
+                               _BATCH_ARRAYS)
+    except (struct.error, ValueError, UnicodeDecodeError):
+        raise FieldError("ImageBoxesBatch", "truncated or not UTF-8") from None
+    counts = cols["counts"].astype(np.int64)
+    n = int(counts.sum())
+    if f_stamps != f or len(counts) != f or len(cols["corners"]) != 16 * n or \
+            len(cols["classes"]) != n or len(cols["confidences"]) != n:
+        raise FieldError("ImageBoxesBatch", f"{f} cameras, {f_stamps} stamps, {len(counts)} "
+                         f"counts ({n} boxes), {len(cols['corners'])} corner values, "
+                         f"{len(cols['classes'])} classes, {len(cols['confidences'])} "
+                         "confidences disagree")
+    corners = cols["corners"].reshape(n, 8, 2)
+    ends = np.cumsum(counts).tolist()
+    starts = [0, *ends[:-1]][:len(ends)]
+    times = (stamps["sec"].astype(np.int64) * _NS + stamps["nanosec"]).tolist()
+    return [(t, cam, corners[a:b], cols["classes"][a:b], cols["confidences"][a:b])
+            for t, cam, a, b in zip(times, cameras, starts, ends, strict=True)]

@@ -8,7 +8,9 @@ projected in one vectorized pass (:func:`~i24_track.projection.project_frames_co
 each through the homography valid at its frame's stamp (kept from the latched
 ``/i24/homography`` topic, fallback dynamic -> static -> reference); boxes outside their
 camera-side's field of view are dropped and counted.  A camera without a valid homography
-has its frames dropped and counted; the others are unaffected.
+has its frames dropped and counted; the others are unaffected.  ``multi_camera_topics``
+adds ``ImageBoxesBatch`` topics (several cameras' frames a message, from a multi-camera
+detector process), handled the same way.
 
 Loops per message (not per box), bounded by the batch: decoding each message's header into
 array views, the homography lookup (a cached dict hit), encoding and publishing each frame.
@@ -17,7 +19,7 @@ array views, the homography lookup (a cached dict hit), encoding and publishing 
 from __future__ import annotations
 
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -25,8 +27,12 @@ from rclpy.node import Node
 
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
-from i24_msgs.msg import Homography, ImageBoxes, RoadwayBoxes
-from i24_msgs_py.cdr import encode_roadway_columns, image_boxes_columns
+from i24_msgs.msg import Homography, ImageBoxes, ImageBoxesBatch, RoadwayBoxes
+from i24_msgs_py.cdr import (
+    encode_roadway_columns,
+    image_boxes_batch_frames,
+    image_boxes_columns,
+)
 from i24_msgs_py.convert import from_msg
 from i24_msgs_py.errors import FieldError
 from i24_msgs_py.nodes.inbox import RawInbox
@@ -55,6 +61,8 @@ class RoadwayProjector(Node):
                          "batch (s)", (0.001, 1.0))
         most = declare(self, "batch_max_messages", 1000, "a batch this large is projected "
                        "at once", (1, 100_000))
+        multi = declare(self, "multi_camera_topics", [""], "ImageBoxesBatch topics of "
+                        "multi-camera detector processes, beside the per-camera topics")
         if not folder:
             raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
         self.base = Calibration.load(folder)
@@ -75,33 +83,47 @@ class RoadwayProjector(Node):
                                  qos_profile(QosKind.LATCHED))
         self.inbox = RawInbox(self, ImageBoxes, [boxes_topic(c) for c in self.cameras],
                               qos_profile(QosKind.STREAM), self.on_batch, period, most)
+        self.multi = RawInbox(self, ImageBoxesBatch, [t for t in multi or [] if t],
+                              qos_profile(QosKind.STREAM), self.on_multi, period, most)
 
     def on_homography(self, msg: Homography) -> None:
         self.store.add([from_msg(msg)])
         self.timed.changed()
         self.diag.count("homographies_in")
 
-    def _decode(self, batch: list[tuple[int, bytes]]) -> list[tuple]:
+    def _decode(self, inbox: RawInbox, batch: list[tuple[int, bytes]],
+                decode: Callable[[bytes], list[tuple]]) -> list[tuple]:
         """The batch's frames as (stamp, camera, corners, classes, confidences, view)."""
         frames = []
         for index, data in batch:
             try:
-                stamp, cam, corners, classes, conf = image_boxes_columns(data)
+                decoded = decode(data)
             except FieldError as exc:
                 self.diag.count("malformed")
-                self.get_logger().warning(f"{self.inbox.subscriptions[index].topic_name}: "
+                self.get_logger().warning(f"{inbox.subscriptions[index].topic_name}: "
                                           f"dropped a malformed message: {exc}")
                 continue
-            view = self.timed.at(cam, stamp)
-            if view is None:
-                self.diag.count("dropped_no_homography", len(classes))
-                continue
-            frames.append((stamp, cam, corners, classes, conf, view))
+            for stamp, cam, corners, classes, conf in decoded:
+                view = self.timed.at(cam, stamp)
+                if view is None:
+                    self.diag.count("dropped_no_homography", len(classes))
+                    continue
+                frames.append((stamp, cam, corners, classes, conf, view))
         return frames
 
     def on_batch(self, batch: list[tuple[int, bytes]]) -> None:
+        """Per-camera ImageBoxes messages."""
         self.diag.count("messages_in", len(batch))
-        frames = self._decode(batch)
+        self._project(self._decode(self.inbox, batch,
+                                   lambda data: [image_boxes_columns(data)]))
+
+    def on_multi(self, batch: list[tuple[int, bytes]]) -> None:
+        """ImageBoxesBatch messages, each several cameras' frames."""
+        self.diag.count("multi_messages_in", len(batch))
+        self._project(self._decode(self.multi, batch, image_boxes_batch_frames))
+
+    def _project(self, frames: list[tuple]) -> None:
+        """All frames' boxes in one pass; one RoadwayBoxes per frame, in order."""
         if not frames:
             return
         stamps, cams, corners, classes, conf, views = zip(*frames, strict=True)
@@ -126,6 +148,7 @@ class RoadwayProjector(Node):
 
     def flush(self) -> None:
         self.inbox.drain()
+        self.multi.drain()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
