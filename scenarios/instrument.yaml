@@ -14,10 +14,19 @@ road:
   cameras: [P01-P40]
   x_max_ft: 22800.0
 traffic:
-  demand_veh_h: 6000.0
+  # Demand tuned to the instrument's detection rate (issue #15): the 2-lane bottleneck
+  # discharges ~3,350 veh/h, so the peak (1.1 x 4,800 = 5,280 veh/h) grows a queue that
+  # reaches the corridor's upstream end after 33 (WB) to 44 (EB) min instead of filling it
+  # by minute 20: 543k detections per camera-hour (mean over 227 cameras; the instrument
+  # 529k), where 6,000 veh/h gave 754k (SUMO-only runs of the hour had predicted
+  # 4,600 veh/h ~0.87 x and 5,200 veh/h ~1.19 x the target).
+  demand_veh_h: 4800.0
   warmup_s: 300.0
-  action_step_s: 0.5
-  sumo_step_s: 0.5               # SUMO every 0.5 s, the truth interpolated to 10 Hz
+  # SUMO every 1 s (drivers decide each step), the truth interpolated to 10 Hz: half the
+  # SUMO time of 0.5 s steps (~150 CPU-s per direction for the hour instead of ~430 s);
+  # the queue still sheds stop-and-go waves upstream
+  action_step_s: 1.0
+  sumo_step_s: 1.0
   # the morning peak: shares of demand_veh_h from each start (s of the recording)
   demand_profile: {-300: 0.7, 0: 0.8, 600: 0.95, 1200: 1.1, 2100: 1.0, 3000: 0.85}
   bottleneck_x_ft: 18500.0        # SUMO distance: EB at x = 18,500 ft, WB at x ~ 4,000 ft
@@ -30,7 +39,7 @@ render:
 detections:
   occlusion: boxes
 gps:
-  instrumented_fraction: 0.026    # ~270 of the hour's ~10,400 vehicles (0.02 gave 210)
+  instrumented_fraction: 0.028    # ~270 of the hour's ~9,600 vehicles (0.026 gave ~250)
 artifacts:
   missing_poles: ["25"]
   undefined_sides: [P01-P07_EB]

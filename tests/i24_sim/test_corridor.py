@@ -22,6 +22,7 @@ from i24_msgs_py.errors import BagError
 from i24_msgs_py.topics import GPS_TOPIC, HOMOGRAPHY_TOPIC, TRUTH_TOPIC
 from i24_sim.block_detections import simulate_block_detections
 from i24_sim.block_views import BlockView, _visible_share, project_block
+from i24_sim.corridor import _BlockTask, _near_group, _run_task
 from i24_sim.drift import DriftModel, rotation_matrices
 from i24_sim.generate import GenerationResult, generate
 from i24_sim.geometry import builtin_site
@@ -85,6 +86,42 @@ def test_visible_share_clips_to_the_image() -> None:
     np.testing.assert_allclose(got, [0.5, 1], rtol=1e-15)
     got = _share([0, 0], [[90, 90, 120, 120], [95, 90, 200, 200]], width=100, height=100)
     np.testing.assert_allclose(got, [0.5, 1], rtol=1e-15)
+
+
+def test_visible_share_ignores_other_frames_and_zero_areas() -> None:
+    # frame 0: a zero-area far box (nothing of it can be covered), a far box wholly under
+    # the near one, the near one; frame 1: one lone box (the padding slots hide nothing)
+    got = _share([0, 0, 0, 1], [[10, 10, 10, 10], [10, 10, 20, 20], [0, 0, 50, 50],
+                                [0, 0, 50, 50]])
+    np.testing.assert_array_equal(got, [1.0, 0.0, 1.0, 1.0])
+
+
+def test_a_group_is_sent_only_its_rows(site) -> None:
+    """The rows the main process sends a worker (:func:`_near_group`) give the detections
+    of the whole block, byte for byte."""
+    rng = np.random.default_rng(5)
+    n_frames, per_frame = 5, 60
+    n = n_frames * per_frame
+    x0, x1 = site.x_range
+    d = rng.choice(np.array([1, -1], np.int8), n)
+    traj = Trajectories(np.repeat(np.arange(n_frames), per_frame), np.arange(n),
+                        rng.uniform(x0 - 500, x1 + 500, n),
+                        d * (18.0 + 12.0 * rng.integers(0, 4, n)), rng.uniform(0, 90, n), d,
+                        rng.uniform(12, 60, n), rng.uniform(5.5, 8.5, n),
+                        rng.uniform(4, 13, n), rng.integers(0, 7, n).astype(np.uint8))
+    group = ((0, site.cameras[0]), (1, site.cameras[1]))
+    stamps = np.arange(n_frames, dtype=np.int64) * NS // 10
+    drift = DriftModel(site, DriftConfig(), 1)
+
+    def run(rows: Trajectories) -> list:
+        return _run_task(_BlockTask(0, 0, stamps, stamps / NS, rows, group, site.roadway,
+                                    drift, DetectionConfig(), {}, True, 1))
+
+    near = _near_group(traj, group)
+    assert 0 < len(near) < len(traj)
+    for a, b in zip(run(traj), run(near), strict=True):
+        assert (a.boxes, a.truth, a.detections) == (b.boxes, b.truth, b.detections)
+        assert a.detections > 0
 
 
 # --- block projection against the per-frame projection -----------------------------------

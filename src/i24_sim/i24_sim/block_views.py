@@ -105,15 +105,22 @@ def _visible_share(frame: np.ndarray, lo: np.ndarray, hi: np.ndarray, width: int
     counts = np.diff(np.r_[starts, n])
     slot = np.arange(n) - np.repeat(starts, counts)                # position within frame
     g = int(counts.max())
-    rects = np.full((len(starts), g, 4), np.nan)
+    # padding slots: lo +inf, hi -inf, so their overlap with anything clips to exactly 0
+    rects = np.empty((len(starts), g, 4))
+    rects[:, :, :2], rects[:, :, 2:] = np.inf, -np.inf
     group = np.repeat(np.arange(len(starts)), counts)
     rects[group, slot] = np.column_stack([lo, hi])
     ix = (np.minimum(rects[:, :, None, 2], rects[:, None, :, 2])
           - np.maximum(rects[:, :, None, 0], rects[:, None, :, 0]))
     iy = (np.minimum(rects[:, :, None, 3], rects[:, None, :, 3])
           - np.maximum(rects[:, :, None, 1], rects[:, None, :, 1]))
-    inter = np.nan_to_num(np.clip(ix, 0, None) * np.clip(iy, 0, None))      # (G, g, g)
+    np.clip(ix, 0, None, out=ix)
+    np.clip(iy, 0, None, out=iy)
+    inter = np.multiply(ix, iy, out=ix)                                      # (G, g, g)
     area = np.maximum((hi - lo).prod(axis=1), 1.0)
-    share = np.clip(inter[group, slot] / area[:, None], 0.0, 1.0)            # (n, g)
-    nearer = np.arange(g)[None, :] > slot[:, None]
-    return np.prod(np.where(nearer, 1.0 - share, 1.0), axis=1)
+    share = inter[group, slot]                                               # (n, g)
+    share /= area[:, None]
+    np.clip(share, 0.0, 1.0, out=share)
+    kept = np.subtract(1.0, share, out=share)                 # the share left uncovered
+    kept[np.arange(g)[None, :] <= slot[:, None]] = 1.0       # only nearer boxes hide
+    return np.prod(kept, axis=1)

@@ -22,14 +22,14 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing
-import multiprocessing.context
 import os
 import time
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Generator
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.path import Path as MplPath
@@ -84,7 +84,7 @@ class _BlockTask:
     frame0: int                        # the block's first frame
     stamps: np.ndarray                 # (F,) ns of the block's frames
     times: np.ndarray                  # (F,) s since the start
-    traj: Trajectories
+    traj: Trajectories                 # the block's rows near the cameras (_near_group)
     cameras: tuple[tuple[int, SimCamera], ...]   # (camera index, camera)
     roadway: RoadwaySystem
     drift: DriftModel
@@ -110,6 +110,13 @@ class _CameraBlock:
 def _x_span(cams: tuple[tuple[int, SimCamera], ...]) -> tuple[float, float]:
     xs = [v for _, c in cams for e in c.extent.values() for v in e[:2]]
     return min(xs) - _CANDIDATE_MARGIN_FT, max(xs) + _CANDIDATE_MARGIN_FT
+
+
+def _near_group(traj: Trajectories, cams: tuple[tuple[int, SimCamera], ...]) -> Trajectories:
+    """The block's rows near the group's cameras (what :func:`_run_task` keeps), so that a
+    worker is sent its share of the block, not the whole corridor."""
+    lo, hi = _x_span(cams)
+    return traj.take((traj.x >= lo) & (traj.x <= hi))
 
 
 def _run_task(task: _BlockTask) -> list[_CameraBlock]:
@@ -268,8 +275,9 @@ def generate_corridor(scenario: Scenario, seed: int, out: Path,
             frames = frame0 + np.arange(n)
             stamps = start_ns + np.round(frames * _NS / scenario.fps).astype(np.int64)
             futures = [pool.submit(_run_task, _BlockTask(
-                block, frame0, stamps, frames / scenario.fps, traj, group, site.roadway, drift,
-                scenario.detections, scenario.artifacts.masked_regions, cfg.image_truth, seed))
+                block, frame0, stamps, frames / scenario.fps, _near_group(traj, group), group,
+                site.roadway, drift, scenario.detections, scenario.artifacts.masked_regions,
+                cfg.image_truth, seed))
                 for group in groups]
             pending.append((traj, stamps, frame0, futures))
             while len(pending) >= _BLOCKS_IN_FLIGHT:
@@ -308,7 +316,7 @@ def _traffic_process(scenario: Scenario, site: Site, seed: int, block_frames: in
 
 
 def _merged_blocks(scenario: Scenario, site: Site, seed: int, block_frames: int,
-                   context: multiprocessing.context.BaseContext) -> Iterator[Trajectories]:
+                   context: Any) -> Generator[Trajectories, None, TrafficStats]:
     """Both directions' blocks, merged (rows by frame, then vehicle); returns the summed
     TrafficStats.  Vehicle numbers: EB even, WB odd."""
     parts = [TrafficPart((d,), len(DIRECTIONS), i) for i, d in enumerate(DIRECTIONS)]
