@@ -46,6 +46,7 @@ bench: setup
 
 lint: setup
 	$(PY) -m ruff check src tests bench tools
+	$(PY) -m mypy
 
 clean:
 	rm -rf build bags/demo_* .pytest_cache

@@ -291,7 +291,7 @@ class ArtifactsConfig:
                                     "P01C01_EB")
         for key in ("masked_regions", "privacy_masks"):
             for cam, poly in getattr(self, key).items():
-                if len(poly) < 3 or any(len(pt) != 2 for pt in poly):  # type: ignore[arg-type]
+                if len(poly) < 3 or any(len(pt) != 2 for pt in poly):
                     raise ScenarioError(f"artifacts.{key}.{cam}: needs a polygon of >= 3 "
                                         "[x, y] points")
 
@@ -383,7 +383,7 @@ def _build(cls: type, data: Any, where: str) -> Any:
 
 def _convert(hint: Any, value: Any, name: str) -> Any:
     """``value`` as the field type ``hint``; a ScenarioError naming the key otherwise."""
-    if dataclasses.is_dataclass(hint):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return _build(hint, value, name)
     origin = typing.get_origin(hint)
     ok = True

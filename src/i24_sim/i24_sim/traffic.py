@@ -15,14 +15,14 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Generator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from i24_msgs_py.classes import MEAN_SIZE_FT, class_from_name
+from i24_msgs_py.classes import MEAN_SIZE_FT, VehicleClass, class_from_name
 from i24_sim.geometry import Site, lane_centres
 from i24_sim.scenario import Scenario, ScenarioError
 
@@ -203,7 +203,7 @@ class TrafficPart:
 
 def traffic_blocks(scenario: Scenario, site: Site, seed: int, block_frames: int,
                    progress: bool = True, part: TrafficPart = TrafficPart()
-                   ) -> Iterator[Trajectories]:
+                   ) -> Generator[Trajectories, None, TrafficStats]:
     """Run SUMO and yield the recorded truth in blocks of ``block_frames`` frames (the last
     may be shorter; memory stays that of one block), of the directions of ``part``.  The
     generator's return value (the ``StopIteration`` value) is the run's
@@ -279,7 +279,7 @@ class _Recorder:
 
 def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
          type_class: dict[str, int], length_ft: float, block_frames: int,
-         progress: bool, part: TrafficPart) -> Iterator[Trajectories]:
+         progress: bool, part: TrafficPart) -> Generator[Trajectories, None, TrafficStats]:
     cfg = scenario.traffic
     rng = part.sizes_rng(seed)
     step, per_step = sumo_step(scenario)
@@ -318,7 +318,7 @@ def _run(libsumo, tc, scenario: Scenario, site: Site, seed: int,
         for vid in libsumo.simulation.getDepartedIDList():
             n = recorder.number(vid)
             cls = type_class[libsumo.vehicle.getTypeID(vid)]
-            mean = np.array(MEAN_SIZE_FT[cls]) * np.clip(
+            mean: np.ndarray = np.array(MEAN_SIZE_FT[VehicleClass(cls)]) * np.clip(
                 1 + _SIZE_JITTER * rng.standard_normal(3), 0.8, 1.2)
             libsumo.vehicle.setLength(vid, mean[0] / FT_PER_M)
             libsumo.vehicle.setWidth(vid, mean[1] / FT_PER_M)
