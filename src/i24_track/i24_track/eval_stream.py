@@ -10,7 +10,7 @@ live tracks' sizes.
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +24,8 @@ from i24_track.eval_inputs import check_frame
 from i24_track.metrics.keyed import DIRECT_IDS
 from i24_track.metrics.sizes import SIZES, SizeTable, group_ids, group_medians
 
-__all__ = ["frame_pairs", "stream_frames", "stream_size_table", "stream_time_range"]
+__all__ = ["frame_pairs", "join_by_stamp", "stream_frames", "stream_size_table",
+           "stream_time_range"]
 
 #: Frames gathered before the finished tracks' medians are taken.
 _CHUNK_FRAMES = 3000
@@ -80,30 +81,31 @@ def stream_time_range(path: str | Path, topic: str) -> tuple[int, int] | None:
     return None if lo is None or hi is None else (lo, hi)
 
 
+def join_by_stamp(truth: Iterable[TracksArray], tracks: Iterator[TracksArray]
+                  ) -> Iterator[tuple[TracksArray, TracksArray | None]]:
+    """Each truth frame with the tracker frame of the same stamp (None where the tracker
+    wrote none), both in stamp order; ``tracks`` is read to its end (a truncated bag is
+    found either way)."""
+    pending = next(tracks, None)
+    for gt in truth:
+        while pending is not None and pending.stamp_ns < gt.stamp_ns:
+            pending = next(tracks, None)
+        if pending is not None and pending.stamp_ns == gt.stamp_ns:
+            yield gt, pending
+            pending = next(tracks, None)
+        else:
+            yield gt, None
+    for _ in tracks:
+        pass
+
+
 def frame_pairs(truth: Callable[[], Iterator[TracksArray]],
                 tracks: Callable[[], Iterator[TracksArray]],
                 span: tuple[int, int]) -> FramePairs:
     """Each truth frame stamped in ``span`` with the tracker frame of the same stamp (None
     where the tracker wrote none), both streams in stamp order, restartable."""
     lo, hi = span
-
-    def pairs() -> Iterator[tuple[TracksArray, TracksArray | None]]:
-        it = tracks()
-        pending = next(it, None)
-        for gt in truth():
-            if not lo <= gt.stamp_ns <= hi:
-                continue
-            while pending is not None and pending.stamp_ns < gt.stamp_ns:
-                pending = next(it, None)
-            if pending is not None and pending.stamp_ns == gt.stamp_ns:
-                yield gt, pending
-                pending = next(it, None)
-            else:
-                yield gt, None
-        for _ in it:     # read to the end: a truncated bag is found either way
-            pass
-
-    return pairs
+    return lambda: join_by_stamp((gt for gt in truth() if lo <= gt.stamp_ns <= hi), tracks())
 
 
 def stream_size_table(frames: Iterator[TracksArray], chunk: int = _CHUNK_FRAMES

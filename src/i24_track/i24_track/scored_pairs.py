@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.errors import I24Error
+from i24_track.eval_stream import join_by_stamp
 from i24_track.protocol import scored_range
 
 __all__ = ["ScoredPairs", "first_state_stamp"]
@@ -59,34 +60,26 @@ class ScoredPairs:
         return self._pairs()
 
     def _pairs(self) -> Iterator[FramePair]:
+        bounds: list[int] = []                 # the first and last truth state's stamps
+        yield from join_by_stamp(self._scored_truth(bounds), self.tracks())
+        if not bounds:
+            raise I24Error(self.no_truth)
+        self.span = scored_range((bounds[0], bounds[-1]), self.detections_range)
+
+    def _scored_truth(self, bounds: list[int]) -> Iterator[TracksArray]:
+        """The truth frames in the scored range, in order; ``bounds`` gets the first and
+        last stamps of frames holding a state."""
         d_lo, d_hi = self.detections_range
-        it = self.tracks()
-        pending = next(it, None)
         waiting: list[TracksArray] = []        # empty truth frames, maybe after truth_hi
-        first = last = None
         for gt in self.truth():
-            stamp = gt.stamp_ns
-            if len(gt):
-                first = stamp if first is None else first
-                last = stamp
-            elif first is None:
-                continue
-            inside = d_lo <= stamp <= d_hi
+            inside = d_lo <= gt.stamp_ns <= d_hi
             if not len(gt):
-                if inside:
+                if bounds and inside:
                     waiting.append(gt)
                 continue
-            for frame in (*waiting, gt) if inside else waiting:
-                while pending is not None and pending.stamp_ns < frame.stamp_ns:
-                    pending = next(it, None)
-                if pending is not None and pending.stamp_ns == frame.stamp_ns:
-                    yield frame, pending
-                    pending = next(it, None)
-                else:
-                    yield frame, None
+            if bounds:
+                bounds[1:] = [gt.stamp_ns]
+            else:
+                bounds.append(gt.stamp_ns)
+            yield from (*waiting, gt) if inside else waiting
             waiting = []
-        for _ in it:     # read to the end: a truncated bag is found either way
-            pass
-        if first is None or last is None:
-            raise I24Error(self.no_truth)
-        self.span = scored_range((first, last), self.detections_range)
