@@ -7,7 +7,10 @@ publishes every camera's ImageBoxes (~20 boxes) at 10 fps, stamped with the curr
 for ``--seconds``.  It reports, per mode and N:
 
 - loss: camera frames that did not reach the tracker (its ``messages_in``), plus the
-  messages it dropped as late, and track steps missing (one per frame stamp);
+  messages it dropped as late, and track steps missing (one per frame stamp).  Counted from
+  after a handshake (single frames until one arrives whole at projector and tracker): before
+  every link of the graph is matched a volatile topic delivers nothing, and that discovery
+  time (seconds on a loaded machine) is not the graph's loss;
 - latency from frame stamp to track publication, p50 / p99 (received by this process);
 - CPU per graph process over the run (% of one core, from ``/proc``) and the generator's
   own CPU, reported apart.
@@ -40,6 +43,9 @@ BATCH_TOPIC = "/i24/boxes_image_batch"
 MODES = ("processes", "compose")
 _TAIL_S = 15.0         # after the last frame: the longest wait for the graph to drain
 _READY_TIMEOUT_S = 90.0
+_SETTLED_REPORTS = 2   # tracker diagnostics with unchanged counters after the handshake
+_FLOW = ("roadway_projector.messages_out", "tracker.messages_in")   # one per camera frame
+_COUNTERS = tuple(k.split(".") for k in (*_FLOW, "tracker.dropped_late"))
 _TICK = os.sysconf("SC_CLK_TCK")
 
 
@@ -49,13 +55,16 @@ class Result:
     cameras: int
     frames: int
     sent: int
-    lost: int
+    lost: int                      # camera frames that did not reach the tracker
+    lost_upstream: int             # of them, those the projector did not publish
     late: int
     steps_missing: int
     p50_ms: float
     p99_ms: float
     cpu: dict[str, float]          # graph process (executable) -> % of one core over the run
     generator_cpu: float           # % of one core
+    diagnostics: dict[str, dict[str, str]]   # each node's last /diagnostics (cumulative,
+    #                                          the handshake's frames included)
 
     @property
     def holds(self) -> bool:
@@ -146,11 +155,13 @@ def process_name(pid: int) -> str:
 # -- the load generator ------------------------------------------------------------------
 
 def generate(folder: Path, seconds: float, warmup_s: float, group: int) -> None:
-    """The generator process: publish every camera's frame at FPS (raw CDR, stamp patched)
-    for ``warmup_s``, print ``start <stamp ns>``, go on for ``seconds``, print one JSON line
-    with what it sent (warm-up included) and its CPU (without).  ``group`` > 0: one
+    """The generator process: the handshake (``_probe_on_request``), then publish every
+    camera's frame at FPS (raw CDR, stamp patched) for ``warmup_s``, print ``start <stamp
+    ns>``, go on for ``seconds``, print one JSON line with what it sent (warm-up included)
+    and its CPU (without).  ``group`` > 0: one
     ImageBoxesBatch per ``group`` cameras and frame instead (a multi-camera detector)."""
     import rclpy
+    from rclpy.duration import Duration
 
     from i24_msgs.msg import ImageBoxes, ImageBoxesBatch
     from i24_msgs_py.cdr import encode_image_boxes_columns
@@ -179,7 +190,7 @@ def generate(folder: Path, seconds: float, warmup_s: float, group: int) -> None:
     deadline = time.monotonic() + _READY_TIMEOUT_S
     while time.monotonic() < deadline and not all(p.get_subscription_count() for p in pubs):
         executor.spin_once(timeout_sec=0.05)
-    time.sleep(1.0)
+    _probe_on_request(pubs, frames)
     warm, total = int(round(warmup_s * FPS)), int(round((warmup_s + seconds) * FPS))
     start, sent = time.monotonic(), 0
     for k in range(total):
@@ -193,12 +204,27 @@ def generate(folder: Path, seconds: float, warmup_s: float, group: int) -> None:
         for pub, frame in zip(pubs, frames, strict=True):
             pub.publish(frame.at(stamp))
             sent += frame.cameras
-    print(json.dumps({"sent": sent, "frames": total - warm,
-                      "cpu": 100.0 * (time.process_time() - cpu0) / (time.monotonic() - t0)}),
-          flush=True)
+    cpu = 100.0 * (time.process_time() - cpu0) / (time.monotonic() - t0)
+    # a reliable writer destroyed before its readers acknowledged loses what is in flight
+    # (the last frame, on a loaded machine)
+    unacked = sum(not pub.wait_for_all_acked(Duration(seconds=_TAIL_S)) for pub in pubs)
+    if unacked:
+        print(f"generator: {unacked} topics not acknowledged in {_TAIL_S} s", file=sys.stderr)
+    print(json.dumps({"sent": sent, "frames": total - warm, "cpu": cpu}), flush=True)
     executor.shutdown()
     node.destroy_node()
     rclpy.shutdown()
+
+
+def _probe_on_request(pubs: list, frames: list) -> None:
+    """The handshake: one frame of every camera (stamped now) per ``probe`` line on stdin,
+    until a ``start`` line."""
+    while (told := sys.stdin.readline().strip()) != "start":
+        if not told:
+            raise SystemExit("generator: stdin closed before start")
+        stamp = time.time_ns()
+        for pub, frame in zip(pubs, frames, strict=True):
+            pub.publish(frame.at(stamp))
 
 
 class _Frame:
@@ -248,6 +274,7 @@ class Sink:
         self.latencies: list[float] = []
         self.since_ns = 2**63 - 1     # tracks stamped earlier (the warm-up) are not counted
         self.diagnostics: dict[str, dict[str, str]] = {}
+        self.tracker_reports = 0      # tracker diagnostics received
         self.node.create_subscription(Tracks, TRACKS_TOPIC, self.on_tracks,
                                       qos_profile(QosKind.STREAM), raw=True)
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_diag, 100)
@@ -266,20 +293,60 @@ class Sink:
     def on_diag(self, msg) -> None:
         for status in msg.status:
             self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+            self.tracker_reports += status.name == "tracker"
+
+    def count(self, node: str, key: str) -> int:
+        return int(self.diagnostics.get(node, {}).get(key, 0))
+
+    def counters(self) -> dict[str, int]:
+        return {f"{node}.{key}": self.count(node, key) for node, key in _COUNTERS}
+
+    def settled(self, deadline: float) -> dict[str, int]:
+        """The counters, once they held over ``_SETTLED_REPORTS`` tracker diagnostics."""
+        counts: dict[str, int] = {}
+        same = 0
+        while same < _SETTLED_REPORTS:
+            seen = self.tracker_reports
+            while self.tracker_reports == seen:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the graph's counters did not settle (no diagnostics?)")
+                self.spin_for(0.1)
+            now = self.counters()
+            same, counts = (same + 1 if now == counts else 0), now
+        return counts
+
+    def handshake(self, gen: subprocess.Popen, n_cameras: int) -> dict[str, int]:
+        """Ask the generator for one frame of every camera at a time until the counters,
+        settled, grew by exactly ``n_cameras`` at both projector and tracker: every link of
+        the graph is matched.  Returns the counters then, the baseline of the run's."""
+        deadline = time.monotonic() + _READY_TIMEOUT_S
+        before = self.settled(deadline)
+        while True:
+            if gen.poll() is not None:
+                raise RuntimeError("the generator ended during the handshake")
+            gen.stdin.write("probe\n")
+            gen.stdin.flush()
+            after = self.settled(deadline)
+            if os.environ.get("BENCH_GRAPH_DEBUG"):
+                print(f"handshake: {before} -> {after}", file=sys.stderr)
+            if all(after[k] - before[k] == n_cameras for k in _FLOW):
+                return after
+            before = after
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.05)
 
-    def drain(self, sent: int, frames: int) -> None:
-        """Spin until the tracker reports every message and every step came (at most
-        ``_TAIL_S``): a loaded machine delays the last diagnostics, not the verdict."""
+    def drain(self, base: dict[str, int], sent: int, frames: int) -> None:
+        """Spin until the projector and the tracker report ``sent`` messages more than
+        ``base`` and every step came (at most ``_TAIL_S``): a loaded machine delays the last
+        diagnostics, not the verdict."""
         end = time.monotonic() + _TAIL_S
         while time.monotonic() < end:
             self.spin_for(0.1)
-            got = int(self.diagnostics.get("tracker", {}).get("messages_in", 0))
-            if got >= sent and len(self.latencies) >= frames:
+            now = self.counters()
+            if all(now[k] - base[k] >= sent for k in _FLOW) and len(self.latencies) >= frames:
                 self.spin_for(0.2)
                 return
 
@@ -316,7 +383,10 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
             gen = subprocess.Popen([sys.executable, __file__, "--generate", str(folder),
                                     "--seconds", str(seconds), "--warmup", str(warmup_s),
                                     "--batch-cameras", str(group)],
-                                   stdout=subprocess.PIPE, text=True)
+                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+            base = sink.handshake(gen, n_cameras)
+            gen.stdin.write("start\n")
+            gen.stdin.flush()
             line = ""
             while not line.startswith("start"):
                 if gen.poll() is not None:
@@ -330,7 +400,7 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
                 sink.spin_for(0.1)
             cpu1, wall = cpu_seconds(pids), time.monotonic() - t0
             report = json.loads(gen.stdout.read().strip().splitlines()[-1])
-            sink.drain(report["sent"], report["frames"])
+            sink.drain(base, report["sent"], report["frames"])
         finally:
             if gen is not None and gen.poll() is None:
                 gen.kill()
@@ -344,14 +414,15 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
     for pid, used in cpu1.items():
         share = 100.0 * (used - cpu0.get(pid, 0.0)) / wall
         cpu[names[pid]] = round(cpu.get(names[pid], 0.0) + share, 1)
-    tracker = sink.diagnostics.get("tracker", {})
-    got = int(tracker.get("messages_in", 0))
+    got = {k: v - base[k] for k, v in sink.counters().items()}
     lat = np.array(sink.latencies) if sink.latencies else np.array([np.nan])
-    return Result(mode, n_cameras, report["frames"], report["sent"], report["sent"] - got,
-                  int(tracker.get("dropped_late", 0)),
+    return Result(mode, n_cameras, report["frames"], report["sent"],
+                  report["sent"] - got["tracker.messages_in"],
+                  report["sent"] - got["roadway_projector.messages_out"],
+                  got["tracker.dropped_late"],
                   max(0, report["frames"] - len(sink.latencies)),
                   float(np.percentile(lat, 50)), float(np.percentile(lat, 99)), cpu,
-                  round(report["cpu"], 1))
+                  round(report["cpu"], 1), sink.diagnostics)
 
 
 def plot(results: list[Result], path: Path) -> None:

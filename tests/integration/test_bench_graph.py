@@ -1,7 +1,10 @@
 """``bench/bench_graph.py`` at a tiny size, so the benchmark cannot break unnoticed (its
 figures stay in the benchmark): both modes run, every frame reaches the tracker, and every
 stamp gives one track step (with a 3 s reorder window: a loaded machine may stall a node,
-and this test is about the benchmark, not the latency)."""
+and this test is about the benchmark, not the latency).  Loss counts from after the
+benchmark's handshake and until the generator's frames are acknowledged: a loaded CI
+machine once lost the first frame (links not yet matched) and the last (the generator
+gone before delivery)."""
 
 from __future__ import annotations
 
@@ -28,7 +31,8 @@ def test_bench_graph_runs_both_modes_without_loss(tmp_path: Path, ros_domain: in
     assert [(r["mode"], r["cameras"]) for r in rows] == [("processes", 3), ("compose", 3)]
     for r in rows:
         assert r["frames"] == 20 and r["sent"] == 3 * 30          # warm-up frames included
-        assert r["lost"] == 0 and r["late"] == 0 and r["steps_missing"] == 0
+        losses = (r["lost"], r["lost_upstream"], r["late"], r["steps_missing"])
+        assert losses == (0, 0, 0, 0), (r["mode"], r["diagnostics"])
         assert 0 < r["p50_ms"] <= r["p99_ms"]
         assert r["generator_cpu"] >= 0
     assert rows[0]["cpu"].keys() >= {"i24-roadway-projector", "i24-tracker"}
@@ -46,4 +50,5 @@ def test_bench_graph_runs_multi_camera_batches_without_loss(tmp_path: Path,
     assert proc.returncode == 0, proc.stderr[-3000:]
     (r,) = json.loads(out.read_text())
     assert r["sent"] == 5 * 30                   # camera frames, in 3 batches a frame
-    assert r["lost"] == 0 and r["late"] == 0 and r["steps_missing"] == 0
+    losses = (r["lost"], r["lost_upstream"], r["late"], r["steps_missing"])
+    assert losses == (0, 0, 0, 0), r["diagnostics"]
