@@ -13,6 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/trackers", glob("config/trackers/*.yaml")),
+        ("share/" + package_name + "/schema", glob("schema/*.json")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from i24_msgs_py.arrays import RoadwayBoxesArray
+from i24_msgs_py.arrays import RoadwayBoxesArray, TrackStatus
 from i24_msgs_py.classes import MEAN_SIZE_FT, VehicleClass
 from i24_track.kalman import KalmanBank, KalmanParams
 from i24_track.trackers import make_tracker
@@ -82,12 +82,12 @@ def test_overlap_stage_keeps_a_track_across_a_hand_off() -> None:
     # A car at 100 ft/s; at step 3 the next pole's camera sees it 11 ft further on (a
     # drifted homography): beyond the 10-ft gate, but its footprint overlaps the track's
     # by IoU 4/26 > 0.1, the state-space NMS rule for one vehicle.
-    def run(overlap: bool) -> tuple[list[int], int]:
+    def run(overlap: bool) -> tuple[list[str], int]:
         trk = make_tracker("bytetrack_l2", min_length=1, overlap_match=overlap)
         for k in range(3):
             trk.update(box(k * S, [10.0 * k], [18.0], [0.9]))
         out = trk.update(box(3 * S, [30.0 + 11.0], [18.0], [0.9]))
-        return out.status.tolist(), len(trk.track_ids)
-    assert run(True) == ([1], 1)        # matched (CONFIRMED), no new track
+        return [TrackStatus(int(v)).name for v in out.status], len(trk.track_ids)
+    assert run(True) == (["CONFIRMED"], 1)   # matched, no new track
     status, n = run(False)
-    assert status == [2] and n == 1     # coasting; the box is explained, so no birth either
+    assert status == ["LOST"] and n == 1     # coasting; the box is explained: no birth

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
-from i24_msgs_py.errors import I24Error
+from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray, TrackStatus
+from i24_msgs_py.errors import ConfigError, I24Error
 from i24_track.assignment import sparse_assignment
 from i24_track.nms import nms
-from i24_track.trackers import TRACKER_NAMES, KalmanTracker, make_tracker, tracker_config
+from i24_track.trackers import TRACKER_NAMES, make_tracker, tracker_config
+from i24_track.trackers.config import load_tracker_config
 
 S = 100_000_000  # 0.1 s in ns
 
@@ -25,6 +27,11 @@ def boxes(stamp: int, x: list[float], y: list[float], conf: list[float],
         camera_ids=np.array(["C"] * n, dtype=object))
 
 
+
+def names(status: np.ndarray) -> list[str]:
+    """Track statuses by name (``TrackStatus``), not by their wire values."""
+    return [TrackStatus(int(v)).name for v in status]
+
 def test_every_tracker_has_a_config_from_table_3() -> None:
     for name in TRACKER_NAMES:
         assert tracker_config(name).name == name
@@ -34,14 +41,29 @@ def test_every_tracker_has_a_config_from_table_3() -> None:
     assert tracker_config("iout").motion == "none"
     with pytest.raises(I24Error, match="unknown tracker 'deepsort'"):
         tracker_config("deepsort")
-    with pytest.raises(I24Error, match="unknown parameter"):
+    with pytest.raises(I24Error, match=r"tracker sort\.max_speed: unknown key"):
         tracker_config("sort", max_speed=3)
     with pytest.raises(I24Error, match="metric must be one of"):
         tracker_config("sort", metric="mahalanobis")
-    with pytest.raises(I24Error, match="overlap_match must be true or false"):
+    with pytest.raises(I24Error, match=r"tracker bytetrack_l2\.overlap_match: expected bool"):
         tracker_config("bytetrack_l2", overlap_match="no")
-    with pytest.raises(I24Error, match="duplicate_iou must be in"):
+    with pytest.raises(I24Error, match=r"tracker sort\.duplicate_iou: must be in \[0, 1\]"):
         tracker_config("sort", duplicate_iou=1.5)
+    with pytest.raises(I24Error, match=r"tracker sort\.min_hits: expected int, got 2\.5"):
+        tracker_config("sort", min_hits=2.5)          # the untyped loader took this
+
+
+def test_a_preset_file_is_typed_by_its_fields(tmp_path: Path) -> None:
+    path = tmp_path / "mine.yaml"
+    path.write_text("name: mine\nmin_hits: 3\nmax_age_s: 4\n")
+    cfg = load_tracker_config(path)
+    assert (cfg.min_hits, cfg.max_age_s) == (3, 4.0) and isinstance(cfg.max_age_s, float)
+    for text, message in (("min_hits: two\n", r"mine\.yaml: min_hits: expected int"),
+                          ("nms_iou: 2\n", r"mine\.yaml: .*nms_iou: must be in \[0, 1\]"),
+                          ("gate: 3\n", r"mine\.yaml: gate: unknown key")):
+        path.write_text(text)
+        with pytest.raises(ConfigError, match=message):
+            load_tracker_config(path)
 
 
 @pytest.mark.parametrize("name", ["sort", "kiou", "bytetrack_l2", "bytetrack_iou"])
@@ -70,25 +92,25 @@ def test_byte_low_score_boxes_continue_but_never_start_tracks() -> None:
     trk.update(boxes(0, [0.0], [20.0], [0.9]))
     trk.update(boxes(S, [11.0], [20.0], [0.9]))
     out = trk.update(boxes(2 * S, [22.0, 500.0], [20.0, 20.0], [0.2, 0.2]))
-    assert out.ids.tolist() == [0] and out.status.tolist() == [1]      # stage 2 match
+    assert out.ids.tolist() == [0] and names(out.status) == ["CONFIRMED"]   # stage 2
     assert len(trk.track_ids) == 1                                      # no birth from low
     sort = make_tracker("sort", min_length=1)                           # sort drops < 0.5
     sort.update(boxes(0, [0.0], [20.0], [0.9]))
     sort.update(boxes(S, [11.0], [20.0], [0.9]))
-    assert sort.update(boxes(2 * S, [22.0], [20.0], [0.2])).status.tolist() == [2]
+    assert names(sort.update(boxes(2 * S, [22.0], [20.0], [0.2])).status) == ["LOST"]
 
 
 def test_byte_second_stage_takes_scores_above_the_low_bound() -> None:
     # ByteTrack's second stage: 0.1 < score < tau_high; a box at 0.08 (above sigma_high
     # 0.01, so not dropped) continues nothing
-    def run(conf: float) -> list[int]:
+    def run(conf: float) -> list[str]:
         trk = make_tracker("bytetrack_l2", min_length=1)
         trk.update(boxes(0, [0.0], [20.0], [0.9]))
         trk.update(boxes(S, [11.0], [20.0], [0.9]))
-        return trk.update(boxes(2 * S, [22.0], [20.0], [conf])).status.tolist()
-    assert run(0.12) == [1]
-    assert run(0.08) == [2]
-    with pytest.raises(I24Error, match="low must be in"):
+        return names(trk.update(boxes(2 * S, [22.0], [20.0], [conf])).status)
+    assert run(0.12) == ["CONFIRMED"]
+    assert run(0.08) == ["LOST"]
+    with pytest.raises(I24Error, match=r"low: must be in \[0, 1\]"):
         tracker_config("bytetrack_l2", low=-0.1)
     with pytest.raises(I24Error, match="low must be below high"):
         tracker_config("bytetrack_l2", low=0.5)
@@ -97,14 +119,14 @@ def test_byte_second_stage_takes_scores_above_the_low_bound() -> None:
 
 def test_byte_low_score_boxes_do_not_revive_lost_tracks() -> None:
     # ByteTrack's second stage takes only tracks tracked in the last step (r_tracked_stracks)
-    def run(conf: float) -> list[int]:
+    def run(conf: float) -> list[str]:
         trk = make_tracker("bytetrack_l2", min_length=1)
         trk.update(boxes(0, [0.0], [20.0], [0.9]))
         trk.update(boxes(S, [11.0], [20.0], [0.9]))
         trk.update(boxes(2 * S, [], [], []))                               # lost
-        return trk.update(boxes(3 * S, [33.0], [20.0], [conf])).status.tolist()
-    assert run(0.2) == [2]          # a weak box does not bring it back
-    assert run(0.9) == [1]          # a confident one does (stage 1 includes lost tracks)
+        return names(trk.update(boxes(3 * S, [33.0], [20.0], [conf])).status)
+    assert run(0.2) == ["LOST"]       # a weak box does not bring it back
+    assert run(0.9) == ["CONFIRMED"]  # a confident one does (stage 1 includes lost tracks)
 
 
 def test_gate_and_direction() -> None:
@@ -113,7 +135,7 @@ def test_gate_and_direction() -> None:
     trk.update(boxes(S, [11.0], [20.0], [0.9]))
     # 30 ft off the prediction, and an opposite-direction box at the right place
     out = trk.update(boxes(2 * S, [52.0, 22.0], [20.0, 20.0], [0.9, 0.9], [1, -1]))
-    assert out.status.tolist() == [2]                                   # coasting (LOST)
+    assert names(out.status) == ["LOST"]                                 # coasting
 
 
 def test_track_ends_after_t_max() -> None:
@@ -168,10 +190,6 @@ def test_nms_and_sparse_assignment() -> None:
     assert sorted(zip(rows.tolist(), cols.tolist(), strict=True)) == [(0, 1), (1, 0)]   # 3 + 1.5
     rows, cols = sparse_assignment(i, j, c, 2, 2, "greedy")
     assert sorted(zip(rows.tolist(), cols.tolist(), strict=True)) == [(0, 0)]           # 1 first
-
-
-def test_kalman_tracker_is_the_default() -> None:
-    assert isinstance(KalmanTracker(), KalmanTracker)
 
 
 def test_reorder_buffer_releases_complete_stamps_at_once() -> None:

@@ -124,7 +124,34 @@ def _files(w: Path, bag: Path, tracks: Path) -> None:
     d.mkdir(parents=True)
     np.save(d / "final_detections.npy", det)
     _write(w / "notnpy.npy", "hello")
+    _bad_calibrations(w, bag / "calibration")
+    _bad_metadata(w, bag)
     _write(w / "existing" / "keep.txt", "precious")
+
+
+def _bad_calibrations(w: Path, good: Path) -> None:
+    """Copies of the scenario's calibration, each broken one way (``cal_*``)."""
+    doc = json.loads((good / "calibration.json").read_text())
+    text = json.dumps(doc)
+    for name, change in [("trunc", None), ("key", "eb_side"), ("shape", "h")]:
+        folder = w / f"cal_{name}"
+        shutil.copytree(good, folder)
+        bad = json.loads(text)
+        if change == "eb_side":
+            del bad["eb_side"]
+        elif change == "h":
+            bad["sides"]["P01C01_EB"]["h"] = bad["sides"]["P01C01_EB"]["h"][:2]
+        (folder / "calibration.json").write_text(text[: len(text) // 2] if change is None
+                                                 else json.dumps(bad))
+
+
+def _bad_metadata(w: Path, bag: Path) -> None:
+    """Copies of the bag whose metadata.yaml is not valid YAML / lacks a key."""
+    meta = (bag / "metadata.yaml").read_text()
+    for name, text in [("yamlbag", meta.replace("relative_file_paths:", "relative_file_paths: [")),
+                       ("keybag", meta.replace("relative_file_paths:", "other_paths:"))]:
+        shutil.copytree(bag, w / name)
+        (w / name / "metadata.yaml").write_text(text)
 
 
 @pytest.fixture(scope="module")
@@ -239,6 +266,24 @@ CASES: list[tuple[str, Main, str, str]] = [
     # i24-calib
     ("calib-missing", calib_main, "report {w}/nowhere", "no such calibration folder"),
     ("calib-not-calib", calib_main, "report {w}/scen", "not a calibration folder"),
+    ("calib-truncated", calib_main, "report {w}/cal_trunc",
+     "cal_trunc/calibration.json: not valid JSON"),
+    ("calib-key", calib_main, "report {w}/cal_key", "cal_key/calibration.json: eb_side: missing"),
+    ("calib-shape", calib_main, "fit {w}/cal_shape --out {w}/o1",
+     "cal_shape/calibration.json: sides.P01C01_EB.h: expected 3x3, got 2x3"),
+    ("calib-convert-key", calib_main, "convert {w}/cal_key {w}/existing/keep.txt {w}/o1.csv "
+     "--from state --to roadway", "cal_key/calibration.json: eb_side: missing"),
+    ("track-calibration-key", main_track, "{bag} --out {w}/o1 --calibration {w}/cal_key",
+     "cal_key/calibration.json: eb_side: missing"),
+    ("track-calibration-shape", main_track, "{bag} --out {w}/o1 --calibration {w}/cal_shape",
+     "calibration.json: sides.P01C01_EB.h: expected 3x3, got 2x3"),
+    # bag metadata.yaml: bad YAML, a missing key
+    ("eval-bad-yaml", main_eval, "{w}/yamlbag --truth {bag}",
+     "yamlbag/metadata.yaml: not valid YAML (line "),
+    ("track-bad-yaml", main_track, "{w}/yamlbag --out {w}/o1 --quiet",
+     "yamlbag/metadata.yaml: not valid YAML (line "),
+    ("eval-yaml-key", main_eval, "{w}/keybag --truth {bag}",
+     "keybag/metadata.yaml: rosbag2_bagfile_information.relative_file_paths: missing"),
     # i24-detect, i24-train, i24-eval-detector (options checked before any model loads)
     ("detect-score", detect_main, "{bag} --out {w}/o1 --score 1.5", "--score must be in"),
     ("detect-batch", detect_main, "{bag} --out {w}/o1 --batch 0", "--batch must be >= 1"),
@@ -283,6 +328,25 @@ def test_bad_input(world: World, case: tuple[str, Main, str, str],
     assert not lost, f"{name}: changed or lost {lost[:3]}"
     for out_dir in ("o1", "o2"):
         assert not (world.root / out_dir).exists(), f"{name}: left {out_dir}"
+
+
+#: the cases of loader failures: the whole of stderr is the one error line
+ONE_LINE = ["calib-truncated", "calib-key", "calib-shape", "calib-convert-key",
+            "track-calibration-key", "track-calibration-shape", "eval-bad-yaml",
+            "track-bad-yaml", "eval-yaml-key", "sim-yaml"]
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c[0] in ONE_LINE],
+                         ids=[c[0] for c in CASES if c[0] in ONE_LINE])
+def test_a_loader_failure_is_exactly_one_stderr_line(world: World,
+                                                     case: tuple[str, Main, str, str],
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    name, main, argv, expected = case
+    code = main(argv.format(w=world.root, bag=world.bag, tracks=world.tracks).split())
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert len(err.splitlines()) == 1, f"{name}: {err!r}"
+    assert "error: " in err and expected in err
 
 
 def test_a_truncated_detection_bag_is_tracked_with_a_warning(world: World, tmp_path: Path,

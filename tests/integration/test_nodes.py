@@ -100,6 +100,24 @@ def test_parameter_range_is_declared(ros: None) -> None:
         node.destroy_node()
 
 
+def test_tracker_takes_its_config_fields_as_parameters(ros: None) -> None:
+    from i24_msgs_py.nodes.node_tools import ParameterError
+    from i24_track.nodes.tracker_node import TrackerNode
+    from i24_track.trackers import tracker_config
+
+    node = TrackerNode("tracker_config", parameter_overrides=[
+        Parameter("tracker", value="sort"), Parameter("config.max_age_s", value=3.5)])
+    try:
+        assert node.tracker.config == tracker_config("sort", max_age_s=3.5)
+        desc = node.describe_parameter("config.min_hits")
+        assert desc.integer_range[0].from_value == 1
+        assert node.get_parameter("config.min_confidence").value == 0.5   # sort's preset
+    finally:
+        node.destroy_node()
+    with pytest.raises(ParameterError, match="config.nms_iou"):
+        TrackerNode("tracker_bad", parameter_overrides=[Parameter("config.nms_iou", value=2.0)])
+
+
 def test_tracker_steps_unsynchronized_cameras_at_each_box_stamp(ros: None) -> None:
     from i24_track.nodes.tracker_node import TrackerNode
 

@@ -22,26 +22,26 @@ from __future__ import annotations
 
 import json
 import logging
-import math
-import re
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from i24_calib import calibration_files as files
 from i24_calib.boxes import (
     RoadwayBoxSet,
     image_to_roadway_boxes,
     roadway_to_state_corners,
     state_corners_to_image,
 )
+from i24_calib.calibration_files import SIDE_NAME, parse_side_name, side_name
 from i24_calib.curve import MedianCurve
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 from i24_calib.yellow import YellowLineOffsets
-from i24_msgs_py.classes import MEAN_SIZE_FT, NUM_CLASSES, VehicleClass, class_from_name
-from i24_msgs_py.errors import I24Error
+from i24_msgs_py.classes import MEAN_SIZE_FT, NUM_CLASSES, VehicleClass
+from i24_msgs_py.errors import CalibrationError, FieldError, I24Error
 
 __all__ = ["SIDE_NAME", "Calibration", "CameraSide", "load_class_sizes", "parse_side_name",
            "side_name"]
@@ -49,26 +49,7 @@ __all__ = ["SIDE_NAME", "Calibration", "CameraSide", "load_class_sizes", "parse_
 FORMAT = "i24-calibration"
 #: Boxes converted per block: small enough for the temporaries to stay in cache.
 _CHUNK = 8192
-_DIRECTIONS = {"EB": 1, "WB": -1}
-#: A camera-side name: camera id ``PxxCxx`` and direction ``EB`` / ``WB``, nothing else.
-SIDE_NAME = re.compile(r"^(P\d{2}C\d{2})_(EB|WB)$")
-_EXTENT_FIELDS = 4
 _LOG = logging.getLogger(__name__)
-
-
-def side_name(camera_id: str, direction: int) -> str:
-    """``P01C01`` and +1 -> ``P01C01_EB``."""
-    return f"{camera_id}_{'EB' if direction > 0 else 'WB'}"
-
-
-def parse_side_name(name: str, where: str) -> tuple[str, int]:
-    """``P01C01_EB`` -> (``P01C01``, +1); anything else (``P08C01_eb``, ``P08C01``) is an
-    :class:`I24Error` naming ``where`` (the file, line or option it came from)."""
-    match = SIDE_NAME.match(name) if isinstance(name, str) else None
-    if match is None:
-        raise I24Error(f"{where}: camera-side {name!r} is not of the form PxxCxx_EB or "
-                       "PxxCxx_WB")
-    return match.group(1), _DIRECTIONS[match.group(2)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,7 +77,7 @@ class CameraSide:
         object.__setattr__(self, "h", h)
         object.__setattr__(self, "p", p)
         if self.direction not in (1, -1):
-            raise I24Error(f"camera-side {self.camera_id}: direction must be +1 or -1")
+            raise CalibrationError(f"camera-side {self.camera_id}: direction must be +1 or -1")
 
     @property
     def name(self) -> str:
@@ -116,12 +97,9 @@ class CameraSide:
 
 def load_class_sizes(path: str | Path) -> dict[VehicleClass, tuple[float, float, float]]:
     """Per-class mean (l, w, h) ft from a fitted Kalman parameter file (``class_size``)."""
-    data = json.loads(Path(path).read_text())
-    try:
-        sizes = data["class_size"]
-    except KeyError:
-        raise I24Error(f"{path}: no 'class_size' entry") from None
-    return {class_from_name(k): (float(v[0]), float(v[1]), float(v[2])) for k, v in sizes.items()}
+    path = Path(path)
+    sizes = files.entry(files.read_json(path), "class_size", path)
+    return files.class_sizes(sizes, path, "class_size")
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,8 +125,8 @@ class Calibration:
         try:
             return self.sides[name]
         except KeyError:
-            raise I24Error(f"no camera-side {name} in the calibration "
-                           f"({len(self.sides)} sides)") from None
+            raise CalibrationError(f"no camera-side {name} in the calibration "
+                                   f"({len(self.sides)} sides)") from None
 
     @property
     def camera_ids(self) -> list[str]:
@@ -162,8 +140,8 @@ class Calibration:
                           for k in range(NUM_CLASSES)])
         bad = ~np.isin(cls, np.arange(NUM_CLASSES))
         if bad.any():
-            raise I24Error(f"classes: unknown vehicle class id {cls[bad][0].item()!r} "
-                           f"(known: 0..{NUM_CLASSES - 1})")
+            raise FieldError("classes", f"unknown vehicle class id {cls[bad][0].item()!r} "
+                             f"(known: 0..{NUM_CLASSES - 1})")
         return table[cls.astype(np.int64)]
 
     # -- conversions --------------------------------------------------------------------
@@ -186,7 +164,7 @@ class Calibration:
                                  np.full(n, Invalid.NO_HOMOGRAPHY, np.uint8))
         heights = None if classes is None else self.class_heights(classes)
         if heights is not None and len(heights) != len(corners):
-            raise I24Error(f"classes: {len(heights)} class ids for {len(corners)} boxes")
+            raise FieldError("classes", f"{len(heights)} class ids for {len(corners)} boxes")
         blocks = max(1, -(-len(corners) // _CHUNK))
         height_parts = [None] * blocks if heights is None else np.array_split(heights, blocks)
         parts = [image_to_roadway_boxes(chunk, side.h, side.p, self.roadway, hc)
@@ -216,9 +194,9 @@ class Calibration:
         if (path / "correspondences.json").is_file():
             return cls.load_i24(path, **kwargs)
         if not path.exists():
-            raise I24Error(f"{path}: no such calibration folder")
-        raise I24Error(f"{path}: not a calibration folder (no calibration.json or "
-                       "correspondences.json)")
+            raise CalibrationError("no such calibration folder", path=path)
+        raise CalibrationError("not a calibration folder (no calibration.json or "
+                               "correspondences.json)", path=path)
 
     @classmethod
     def load_i24(cls, path: str | Path, *, ds: float = 1.0,
@@ -234,26 +212,34 @@ class Calibration:
                 ``../kalman_filter_params/kf_params_save4.json`` if present).
         """
         path = Path(path)
-        corr = _read_json(path / "correspondences.json")
-        splines = _read_json(path / "splines.json")
+        corr_path, splines_path = path / "correspondences.json", path / "splines.json"
+        corr = files.read_json(corr_path)
+        m = files.entry(files.read_json(splines_path), "median_tck", splines_path)
         try:
-            m = splines["median_tck"]
-            tck = (np.array(m["t"]), [np.array(c) for c in m["c"]], int(m["k"]))
-        except (KeyError, TypeError) as exc:
-            raise I24Error(f"{path / 'splines.json'}: no valid 'median_tck' ({exc})") from None
-        curve = MedianCurve.from_tck(tck, float(tck[0][0]), float(tck[0][-1]), ds=ds)
-        extents = _read_extents(path / "camera_extents.config")
+            tck = (np.array(files.entry(m, "t", splines_path, "median_tck"), dtype=float),
+                   [np.array(c, dtype=float) for c in files.entry(m, "c", splines_path,
+                                                                  "median_tck")],
+                   int(files.entry(m, "k", splines_path, "median_tck")))
+            curve = MedianCurve.from_tck(tck, float(tck[0][0]), float(tck[0][-1]), ds=ds)
+        except (TypeError, ValueError, IndexError) as exc:
+            if isinstance(exc, I24Error):
+                raise
+            raise CalibrationError(f"not a valid spline ({exc})", path=splines_path,
+                                   key="median_tck") from None
+        extents = files.read_extents(path / "camera_extents.config")
         sides = {}
-        for name, entry in corr.items():
-            camera_id, direction = parse_side_name(name, str(path / "correspondences.json"))
-            try:
-                sides[name] = CameraSide(
-                    camera_id, direction, np.array(entry["H"], dtype=np.float64),
-                    np.array(entry["P"], dtype=np.float64), extents.get(name),
-                    np.array(entry["corr_pts_px"], dtype=np.float64).reshape(-1, 2),
-                    np.array(entry["space_pts_ft"], dtype=np.float64).reshape(-1, 2))
-            except (KeyError, ValueError) as exc:
-                raise I24Error(f"{path / 'correspondences.json'}: side {name}: {exc}") from None
+        for name, e in corr.items():
+            camera_id, direction = parse_side_name(name, str(corr_path))
+
+            def get(key: str, name: str = name, e: Any = e) -> Any:
+                return files.entry(e, key, corr_path, name)
+
+            sides[name] = CameraSide(
+                camera_id, direction, files.matrix(get("H"), 3, 3, corr_path, f"{name}.H"),
+                files.matrix(get("P"), 3, 4, corr_path, f"{name}.P"), extents.get(name),
+                files.points(get("corr_pts_px"), corr_path, f"{name}.corr_pts_px", flat=True),
+                files.points(get("space_pts_ft"), corr_path, f"{name}.space_pts_ft",
+                             flat=True))
         eb_side = _eb_side_from_points(curve, sides)
         yellow = None
         ydir = Path(yellow_dir) if yellow_dir else path.parent / "aerial_yellow_line_points"
@@ -273,7 +259,7 @@ class Calibration:
             "image_scale": self.image_scale,
             "class_sizes": {c.label: list(v) for c, v in self.class_sizes.items()},
             "sides": {n: {"camera_id": s.camera_id, "direction": s.direction,
-                          "h": _nan_list(s.h), "p": _nan_list(s.p),
+                          "h": files.nan_list(s.h), "p": files.nan_list(s.p),
                           "extent": list(s.extent) if s.extent else None,
                           "image_pts": None if s.image_pts is None else s.image_pts.tolist(),
                           "state_pts": None if s.state_pts is None else s.state_pts.tolist()}
@@ -292,78 +278,51 @@ class Calibration:
     def load_own(cls, path: str | Path) -> Calibration:
         """Read the project's own format (see the module docstring)."""
         path = Path(path)
-        doc = _read_json(path / "calibration.json")
+        where = path / "calibration.json"
+        doc = files.read_json(where)
         if doc.get("format") != FORMAT:
-            raise I24Error(f"{path / 'calibration.json'}: 'format' is not {FORMAT!r}")
+            raise CalibrationError(f"is {doc.get('format')!r}, not {FORMAT!r}", path=where,
+                                   key="format")
+        curve, yellow = files.read_roadway(path / "roadway.npz")
+        sides_doc = doc.get("sides", {})
+        if not isinstance(sides_doc, dict):
+            raise CalibrationError(f"expected an object, got {type(sides_doc).__name__}",
+                                   path=where, key="sides")
+        sides = {name: _own_side(name, s, where) for name, s in sides_doc.items()}
+        sizes = files.class_sizes(doc.get("class_sizes", {}), where, "class_sizes")
+        eb_side = files.number(files.entry(doc, "eb_side", where), where, "eb_side")
+        scale = files.number(doc.get("image_scale", 1.0), where, "image_scale")
         try:
-            with np.load(path / "roadway.npz", allow_pickle=False) as z:
-                curve = MedianCurve(z["points"], z["tangents"], ds=float(z["ds"]),
-                                    u0=float(z["u0"]))
-                yellow = (YellowLineOffsets(float(z["gamma_x0"]), float(z["gamma_step"]),
-                                            z["gamma_eb"], z["gamma_wb"])
-                          if "gamma_eb" in z else None)
-        except (OSError, KeyError, ValueError) as exc:
-            raise I24Error(f"{path / 'roadway.npz'}: {exc}") from None
-        where = str(path / "calibration.json")
-        sides = {name: _own_side(name, s, where) for name, s in doc.get("sides", {}).items()}
-        try:
-            sizes = {class_from_name(k): tuple(v) for k, v in doc.get("class_sizes", {}).items()}
-            eb_side, scale = int(doc["eb_side"]), float(doc.get("image_scale", 1.0))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise I24Error(f"{where}: bad or missing class_sizes / eb_side / image_scale "
-                           f"({exc!r})") from None
-        system = RoadwaySystem(curve, eb_side, yellow)
+            system = RoadwaySystem(curve, int(eb_side), yellow)
+        except CalibrationError as exc:
+            raise CalibrationError(str(exc), path=where, key="eb_side") from None
         return _reported(cls(system, sides, sizes, scale), path)
 
 
-def _read_json(path: Path) -> Any:
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise I24Error(f"{path}: no such file") from None
-    except json.JSONDecodeError as exc:
-        raise I24Error(f"{path}: not valid JSON ({exc})") from None
-
-
-def _own_side(name: str, s: Any, where: str) -> CameraSide:
+def _own_side(name: str, s: Any, where: Path) -> CameraSide:
     """One entry of ``calibration.json``'s ``sides``; its key must name its camera and
     direction."""
-    camera_id, direction = parse_side_name(name, where)
-    try:
-        if s["camera_id"] != camera_id or int(s["direction"]) != direction:
-            raise I24Error(f"{where}: side {name}: camera_id {s['camera_id']!r} and direction "
-                           f"{s['direction']!r} do not match its name")
-        extent = tuple(s["extent"]) if s.get("extent") else None
-        pts = [None if s.get(k) is None else np.array(s[k], dtype=np.float64).reshape(-1, 2)
-               for k in ("image_pts", "state_pts")]
-        return CameraSide(camera_id, direction, _from_list(s["h"]), _from_list(s["p"]),
-                          extent, *pts)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise I24Error(f"{where}: side {name}: bad or missing field ({exc!r})") from None
+    camera_id, direction = parse_side_name(name, str(where))
+    key = f"sides.{name}"
 
+    def get(field: str) -> Any:
+        return files.entry(s, field, where, key)
 
-def _read_extents(path: Path) -> dict[str, tuple[float, float, float, float]]:
-    """``NAME=xmin,xmax,ymin,ymax`` lines, ``#`` comments and blank lines skipped (missing
-    file: no extents); any other line is an error naming the file and line."""
-    if not path.is_file():
-        return {}
-    out = {}
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
-        text = line.strip()
-        if not text or text.startswith("#"):
-            continue
-        where = f"{path} line {number}"
-        name, eq, values = text.partition("=")
-        fields_ = values.split(",")
-        if not eq or len(fields_) != _EXTENT_FIELDS:
-            raise I24Error(f"{where}: expected NAME=xmin,xmax,ymin,ymax, got {text!r}")
-        parse_side_name(name.strip(), where)
-        try:
-            nums = [float(v) for v in fields_]
-        except ValueError:
-            raise I24Error(f"{where}: not a number in {values!r}") from None
-        out[name.strip()] = (nums[0], nums[1], nums[2], nums[3])
-    return out
+    if get("camera_id") != camera_id or get("direction") != direction:
+        raise CalibrationError(f"camera_id {s['camera_id']!r} and direction "
+                               f"{s['direction']!r} do not match its name", path=where,
+                               key=key)
+    extent = None
+    if s.get("extent"):
+        ext = files.points(s["extent"], where, f"{key}.extent", flat=True)
+        if ext.shape != (2, 2):
+            raise CalibrationError(f"expected [xmin, xmax, ymin, ymax], got {s['extent']!r}",
+                                   path=where, key=f"{key}.extent")
+        extent = (float(ext[0, 0]), float(ext[0, 1]), float(ext[1, 0]), float(ext[1, 1]))
+    pts = [None if s.get(k) is None else files.points(s[k], where, f"{key}.{k}", flat=True)
+           for k in ("image_pts", "state_pts")]
+    return CameraSide(camera_id, direction, files.matrix(get("h"), 3, 3, where, f"{key}.h"),
+                      files.matrix(get("p"), 3, 4, where, f"{key}.p"), extent, *pts)
 
 
 def _reported(cal: Calibration, path: Path) -> Calibration:
@@ -390,15 +349,16 @@ def _gamma_from_aerial(curve: MedianCurve, folder: Path) -> YellowLineOffsets:
 
     lines = []
     for d in ("EB", "WB"):
-        pts = np.loadtxt(folder / f"ae_cache_{d}.csv", delimiter=",", skiprows=1,
-                         usecols=(0, 1))
-        lines.append(fit_line_spline(pts, reference=curve.points[0]))
-    return yellow_offsets(curve, lines[0], lines[1])
-
-
-def _nan_list(a: np.ndarray) -> list[Any]:
-    return [[None if not math.isfinite(v) else float(v) for v in row] for row in a.tolist()]
-
-
-def _from_list(rows: list[list[float | None]]) -> np.ndarray:
-    return np.array([[np.nan if v is None else v for v in row] for row in rows], dtype=float)
+        path = folder / f"ae_cache_{d}.csv"
+        try:
+            pts = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(0, 1), ndmin=2)
+        except (OSError, ValueError) as exc:
+            raise CalibrationError(f"not a CSV of x, y points ({exc})", path=path) from None
+        try:
+            lines.append(fit_line_spline(pts, reference=curve.points[0]))
+        except ValueError as exc:
+            raise CalibrationError(f"cannot fit a spline ({exc})", path=path) from None
+    try:
+        return yellow_offsets(curve, lines[0], lines[1])
+    except CalibrationError as exc:
+        raise CalibrationError(str(exc), path=folder) from None

@@ -37,6 +37,7 @@ from i24_calib.conditioning import (
 )
 from i24_calib.feet import CERT_MARGIN_FT, NEWTON_STEPS, BulkFeet, FootFrames
 from i24_calib.validity import Invalid
+from i24_msgs_py.errors import CalibrationError
 
 __all__ = ["ClosestPoints", "FootFrames", "MedianCurve"]
 
@@ -91,12 +92,12 @@ class MedianCurve(BulkFeet):
         pts = np.array(self.points, dtype=np.float64)
         tan = np.array(self.tangents, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2 or tan.shape != pts.shape:
-            raise ValueError(f"MedianCurve: points and tangents must be (K >= 2, 2), got "
-                             f"{pts.shape} and {tan.shape}")
+            raise CalibrationError(f"MedianCurve: points and tangents must be (K >= 2, 2), got "
+                                   f"{pts.shape} and {tan.shape}")
         if not (np.isfinite(pts).all() and np.isfinite(tan).all()):
-            raise ValueError("MedianCurve: points and tangents must be finite")
+            raise CalibrationError("MedianCurve: points and tangents must be finite")
         if not self.ds > 0:
-            raise ValueError(f"MedianCurve: ds must be > 0, got {self.ds}")
+            raise CalibrationError(f"MedianCurve: ds must be > 0, got {self.ds}")
         for arr in (pts, tan):
             arr.setflags(write=False)
         object.__setattr__(self, "points", pts)

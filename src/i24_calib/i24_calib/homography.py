@@ -17,6 +17,8 @@ import cv2
 import numpy as np
 from scipy.optimize import least_squares
 
+from i24_msgs_py.errors import CalibrationError
+
 __all__ = [
     "HomographyFit",
     "apply_homography",
@@ -100,8 +102,8 @@ def fit_homography(image_pts: np.ndarray, state_pts: np.ndarray, *, ransac_ft: f
     img = np.asarray(image_pts, dtype=np.float64).reshape(-1, 2)
     sp = np.asarray(state_pts, dtype=np.float64).reshape(-1, 2)
     if len(img) < 4 or len(img) != len(sp):
-        raise ValueError(f"fit_homography needs N >= 4 matching points, got {len(img)} image "
-                         f"and {len(sp)} state plane points")
+        raise CalibrationError(f"fit_homography needs N >= 4 matching points, got {len(img)} image "
+                               f"and {len(sp)} state plane points")
     t_img, t_sp = _normalizer(img), _normalizer(sp)
     img_n, _ = apply_homography(t_img, img)
     sp_n, _ = apply_homography(t_sp, sp)
@@ -109,7 +111,7 @@ def fit_homography(image_pts: np.ndarray, state_pts: np.ndarray, *, ransac_ft: f
     threshold = ransac_ft * t_sp[0, 0] if ransac_ft > 0 else 3.0
     hn, mask = cv2.findHomography(img_n, sp_n, method, threshold)
     if hn is None:
-        raise ValueError("fit_homography: the points are degenerate (collinear or repeated)")
+        raise CalibrationError("fit_homography: the points are degenerate (collinear or repeated)")
     inliers = mask.ravel().astype(bool) if mask is not None else np.ones(len(img), bool)
     if refine:
         def residuals(params: np.ndarray) -> np.ndarray:

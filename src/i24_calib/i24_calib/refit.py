@@ -25,6 +25,7 @@ from i24_calib.homography import (
     project_to_image,
     vanishing_point,
 )
+from i24_msgs_py.errors import CalibrationError
 
 __all__ = ["GROSS_FIT_ERROR_FT", "SideFit", "gross_fit", "rebuild_p", "refit_calibration",
            "refit_side", "vertical_lines_from_p"]
@@ -82,7 +83,7 @@ def rebuild_p(h_inv: np.ndarray, p_ref: np.ndarray, ground: np.ndarray,
 def refit_side(side: CameraSide, ransac_ft: float = 0.0) -> SideFit:
     """Re-fit H and P of one side from its correspondences."""
     if side.image_pts is None or side.state_pts is None or len(side.image_pts) < 4:
-        raise ValueError(f"{side.name}: fewer than 4 correspondences")
+        raise CalibrationError(f"{side.name}: fewer than 4 correspondences")
     fit = fit_homography(side.image_pts, side.state_pts, ransac_ft=ransac_ft)
     ground = side.state_pts[:: max(1, len(side.state_pts) // 12)]
     heights = np.linspace(3.0, 15.0, len(ground))

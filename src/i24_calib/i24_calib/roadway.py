@@ -14,6 +14,7 @@ import numpy as np
 from i24_calib.curve import MedianCurve
 from i24_calib.validity import Invalid
 from i24_calib.yellow import YellowLineOffsets
+from i24_msgs_py.errors import CalibrationError
 
 __all__ = ["RoadwayPoints", "RoadwaySystem"]
 
@@ -54,7 +55,7 @@ class RoadwaySystem:
 
     def __post_init__(self) -> None:
         if self.eb_side not in (1, -1):
-            raise ValueError(f"RoadwaySystem: eb_side must be +1 or -1, got {self.eb_side}")
+            raise CalibrationError(f"RoadwaySystem: eb_side must be +1 or -1, got {self.eb_side}")
 
     def state_to_roadway(self, points: np.ndarray) -> RoadwayPoints:
         """State plane (N, 2) ft -> roadway (x, y) ft with validity reasons."""

@@ -19,6 +19,7 @@ from i24_calib.curve import MedianCurve
 from i24_calib.roadway import RoadwaySystem
 from i24_calib.validity import Invalid
 from i24_calib.yellow import YellowLineOffsets
+from i24_msgs_py.errors import CalibrationError
 
 __all__ = ["MedianFit", "fit_line_spline", "fit_median", "yellow_offsets"]
 
@@ -103,7 +104,7 @@ def yellow_offsets(median: MedianCurve, eb_line: MedianCurve, wb_line: MedianCur
         cp = line.closest(pos)
         ok = cp.reason == Invalid.OK
         if not ok.any():
-            raise ValueError("yellow_offsets: a yellow line lies nowhere beside the median")
+            raise CalibrationError("yellow_offsets: a yellow line lies nowhere beside the median")
         gammas.append(np.interp(x, x[ok], np.abs(cp.cross[ok])))
     return YellowLineOffsets(x0=float(x[0]), step=step, gamma_eb=gammas[0], gamma_wb=gammas[1])
 
@@ -125,7 +126,7 @@ def fit_median(eb_points: np.ndarray, wb_points: np.ndarray, *,
     cp = wb_line.closest(eb_samples)
     ok = cp.reason == Invalid.OK
     if ok.sum() < 8:
-        raise ValueError("fit_median: the yellow lines do not overlap")
+        raise CalibrationError("fit_median: the yellow lines do not overlap")
     wb_pts = wb_line.position(cp.u[ok])
     mid = 0.5 * (eb_samples[ok] + wb_pts)
     mid_curve = fit_line_spline(mid, knot_spacing / 2, 1.0, ref)

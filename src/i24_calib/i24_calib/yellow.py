@@ -19,6 +19,8 @@ from functools import cached_property
 
 import numpy as np
 
+from i24_msgs_py.errors import CalibrationError
+
 __all__ = ["YELLOW_LINE_Y", "YellowLineOffsets"]
 
 #: Where the yellow lines sit in corrected roadway coordinates (ft).
@@ -45,12 +47,12 @@ class YellowLineOffsets:
         eb = np.array(self.gamma_eb, dtype=np.float64)
         wb = np.array(self.gamma_wb, dtype=np.float64)
         if eb.ndim != 1 or eb.shape != wb.shape or eb.size < 1:
-            raise ValueError("YellowLineOffsets: gamma_eb and gamma_wb must be (M,) alike")
+            raise CalibrationError("YellowLineOffsets: gamma_eb and gamma_wb must be (M,) alike")
         if not (np.isfinite(eb).all() and np.isfinite(wb).all() and (eb > 0).all()
                 and (wb > 0).all()):
-            raise ValueError("YellowLineOffsets: gammas must be finite and positive")
+            raise CalibrationError("YellowLineOffsets: gammas must be finite and positive")
         if not self.step > 0:
-            raise ValueError(f"YellowLineOffsets: step must be > 0, got {self.step}")
+            raise CalibrationError(f"YellowLineOffsets: step must be > 0, got {self.step}")
         object.__setattr__(self, "gamma_eb", eb)
         object.__setattr__(self, "gamma_wb", wb)
 

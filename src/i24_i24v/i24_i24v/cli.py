@@ -42,7 +42,7 @@ from i24_i24v.trajectories import (
     read_results_pickle,
     write_frames,
 )
-from i24_msgs_py.cli import EXIT_USER_ERROR, run_cli
+from i24_msgs_py.cli import EXIT_USER_ERROR, one_line, run_cli
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import GPS_TOPIC, TRACKS_TOPIC
 from i24_track.eval_inputs import load_tracks
@@ -182,7 +182,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
         except (I24Error, OSError, ValueError) as exc:
             failed.append(part)
             importer.report["parts"][part] = {"error": str(exc)}
-            print(f"i24-i24v: {part}: error: {exc}", file=sys.stderr)
+            print(f"i24-i24v: {part}: error: {one_line(exc)}", file=sys.stderr)
             continue
         done.append(part)
         print(f"i24-i24v: {part}: {summary} ({time.perf_counter() - t0:.1f} s)")

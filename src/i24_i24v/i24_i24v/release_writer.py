@@ -20,7 +20,6 @@ seconds of an epoch-sized clock cannot hold nanoseconds: import with ``--time-or
 from __future__ import annotations
 
 import csv
-import json
 import pickle
 from collections import defaultdict
 from dataclasses import dataclass
@@ -38,6 +37,7 @@ from i24_i24v.video import video_name, write_video
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.errors import I24Error
+from i24_msgs_py.settings import read_json_mapping
 from i24_msgs_py.topics import GPS_TOPIC, TRUTH_TOPIC, camera_of_topic, image_topic
 from i24_track.batch import roadway_steps
 
@@ -188,4 +188,4 @@ def write_release(bag: str | Path, out: str | Path, origin_ns: int | None = None
 
 def _manifest(bag: Path) -> dict[str, Any]:
     path = bag / "manifest.json"
-    return json.loads(path.read_text()) if path.is_file() else {}
+    return read_json_mapping(path, I24Error, "manifest") if path.is_file() else {}

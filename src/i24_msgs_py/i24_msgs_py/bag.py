@@ -33,6 +33,7 @@ from i24_msgs_py.convert import MSG_TYPES, TypestoreBackend, from_msg, to_msg
 from i24_msgs_py.errors import BagError, I24Error, UnknownTypeError
 from i24_msgs_py.mcap_stream import McapChannel, McapMessage, McapSchema, McapStream
 from i24_msgs_py.mcap_writer import CrcMcapWriter, CrcWriter
+from i24_msgs_py.settings import yaml_problem
 from i24_msgs_py.typestore import deserialize_cdr, i24_typestore, register_msgdefs
 
 __all__ = ["BagReader", "BagWriter", "RawMessage"]
@@ -161,9 +162,34 @@ class BagWriter:
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
+_INFO = "rosbag2_bagfile_information"
+
+
 def _load_metadata(meta: Path) -> dict[str, Any]:
-    """The ``rosbag2_bagfile_information`` mapping of a ``metadata.yaml``."""
-    return yaml.load(meta.read_text(), Loader=_YAML_LOADER)["rosbag2_bagfile_information"]
+    """The ``rosbag2_bagfile_information`` mapping of a ``metadata.yaml``; an unreadable or
+    invalid file is a :class:`BagError` naming it (and the key)."""
+    try:
+        doc = yaml.load(meta.read_text(), Loader=_YAML_LOADER)
+    except UnicodeDecodeError:
+        raise BagError(meta, "not a text (UTF-8) file") from None
+    except OSError as exc:
+        raise BagError(meta, f"cannot read ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        raise BagError(meta, f"not valid YAML ({yaml_problem(exc)})") from None
+    info = doc.get(_INFO) if isinstance(doc, dict) else None
+    if not isinstance(info, dict):
+        raise BagError(meta, f"{_INFO}: missing (not a rosbag2 metadata file)")
+    return info
+
+
+def _metadata_entry(meta: Path, info: dict[str, Any], *keys: str) -> Any:
+    """``info[keys[0]][keys[1]]...``; a missing key names its dotted path in ``meta``."""
+    value: Any = info
+    for k, key in enumerate(keys):
+        if not isinstance(value, dict) or key not in value:
+            raise BagError(meta, f"{'.'.join([_INFO, *keys[:k + 1]])}: missing")
+        value = value[key]
+    return value
 
 
 def _mcap_files(path: Path) -> list[Path]:
@@ -173,11 +199,11 @@ def _mcap_files(path: Path) -> list[Path]:
         return [path]
     meta = path / "metadata.yaml"
     if meta.is_file():
-        try:
-            info = _load_metadata(meta)
-            names = info["relative_file_paths"]
-        except (yaml.YAMLError, KeyError, TypeError) as exc:
-            raise BagError(meta, f"not a rosbag2 metadata file ({exc})") from None
+        info = _load_metadata(meta)
+        names = _metadata_entry(meta, info, "relative_file_paths")
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise BagError(meta, f"{_INFO}.relative_file_paths: expected a list of file names, "
+                                 f"got {names!r}")
         if info.get("storage_identifier", "mcap") != "mcap":
             raise BagError(path, f"storage {info['storage_identifier']!r} is not supported "
                                  "(only mcap)")
@@ -258,8 +284,14 @@ class BagReader:
         meta = self.path / "metadata.yaml"
         if not meta.is_file():
             return []
-        info = _load_metadata(meta)
-        return info.get("topics_with_message_count") or []
+        entries = _load_metadata(meta).get("topics_with_message_count") or []
+        for k, e in enumerate(entries if isinstance(entries, list) else [None]):
+            topic = e.get("topic_metadata") if isinstance(e, dict) else None
+            if not (isinstance(topic, dict) and isinstance(topic.get("name"), str)
+                    and isinstance(topic.get("type"), str)):
+                raise BagError(meta, f"{_INFO}.topics_with_message_count[{k}].topic_metadata: "
+                                     "expected a name and a type")
+        return entries
 
     def time_range(self) -> tuple[int, int] | None:
         """(first, last) log time ns from ``metadata.yaml`` (None where there is none)."""
@@ -267,8 +299,13 @@ class BagReader:
         if not meta.is_file():
             return None
         info = _load_metadata(meta)
-        start = int(info["starting_time"]["nanoseconds_since_epoch"])
-        return start, start + int(info["duration"]["nanoseconds"])
+        start = _metadata_entry(meta, info, "starting_time", "nanoseconds_since_epoch")
+        duration = _metadata_entry(meta, info, "duration", "nanoseconds")
+        try:
+            return int(start), int(start) + int(duration)
+        except (TypeError, ValueError):
+            raise BagError(meta, f"{_INFO}.starting_time / duration: not integer nanoseconds "
+                                 f"({start!r}, {duration!r})") from None
 
     def message_counts(self) -> dict[str, int]:
         """``{topic: messages}`` from ``metadata.yaml`` (empty where there is none)."""

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from enum import IntEnum
 
+from i24_msgs_py.errors import UnknownNameError
+
 __all__ = ["CLASS_NAMES", "MEAN_SIZE_FT", "NUM_CLASSES", "VehicleClass", "class_from_name"]
 
 
@@ -61,7 +63,7 @@ def class_from_name(name: str) -> VehicleClass:
     """Map a class name (the seed's, case-insensitive; ``truck`` = ``truck (other)``) to its id.
 
     Raises:
-        KeyError: naming the unknown class and listing the known ones.
+        UnknownNameError: (a KeyError) naming the unknown class and listing the known ones.
     """
     key = name.strip().lower()
     if key in _ALIASES:
@@ -70,4 +72,4 @@ def class_from_name(name: str) -> VehicleClass:
         if label == key or cls.name.lower() == key:
             return cls
     known = ", ".join(CLASS_NAMES.values())
-    raise KeyError(f"unknown vehicle class {name!r}; known: {known}")
+    raise UnknownNameError(f"unknown vehicle class {name!r}; known: {known}")

@@ -24,7 +24,8 @@ from typing import Any
 
 import yaml
 
-from i24_msgs_py.errors import I24Error
+from i24_msgs_py.errors import ConfigError
+from i24_msgs_py.settings import yaml_problem
 
 __all__ = ["NodeSpec", "load_launch_file"]
 
@@ -68,15 +69,23 @@ def _substitute(value: Any, args: dict[str, Any], where: str) -> Any:
     whole = _VAR.fullmatch(value)
     if whole:
         if whole.group(1) not in args:
-            raise I24Error(f"{where}: unknown arg {whole.group(1)!r}")
+            raise ConfigError(f"{where}: unknown arg {whole.group(1)!r}")
         return args[whole.group(1)]
 
     def repl(m: re.Match[str]) -> str:
         if m.group(1) not in args:
-            raise I24Error(f"{where}: unknown arg {m.group(1)!r}")
+            raise ConfigError(f"{where}: unknown arg {m.group(1)!r}")
         return str(args[m.group(1)])
 
     return _VAR.sub(repl, value)
+
+
+def _override(name: str, text: str) -> Any:
+    """A ``name:=text`` override's value, read as YAML."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{name}:={text}: not valid YAML ({yaml_problem(exc)})") from None
 
 
 def load_launch_file(path: str | Path, overrides: dict[str, str] | None = None
@@ -86,46 +95,48 @@ def load_launch_file(path: str | Path, overrides: dict[str, str] | None = None
     try:
         doc = yaml.safe_load(path.read_text())
     except FileNotFoundError:
-        raise I24Error(f"{path}: no such launch file") from None
+        raise ConfigError(f"{path}: no such launch file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read the launch file ({exc})") from None
     except yaml.YAMLError as exc:
-        raise I24Error(f"{path}: not valid YAML ({exc})") from None
+        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(exc)})") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("launch"), list):
-        raise I24Error(f"{path}: needs a top-level 'launch' list")
+        raise ConfigError(f"{path}: needs a top-level 'launch' list")
     args: dict[str, Any] = {}
-    given = {k: yaml.safe_load(v) for k, v in (overrides or {}).items()}
+    given = {k: _override(k, v) for k, v in (overrides or {}).items()}
     specs: list[NodeSpec] = []
     for k, entry in enumerate(doc["launch"]):
         where = f"{path}: launch[{k}]"
         if not isinstance(entry, dict) or len(entry) != 1:
-            raise I24Error(f"{where}: each entry is one 'arg' or 'node' mapping")
+            raise ConfigError(f"{where}: each entry is one 'arg' or 'node' mapping")
         kind, body = next(iter(entry.items()))
         if kind == "arg":
             args[body["name"]] = given.get(body["name"], body.get("default"))
             if args[body["name"]] is None:
-                raise I24Error(f"{where}: arg {body['name']!r} has no value (give "
+                raise ConfigError(f"{where}: arg {body['name']!r} has no value (give "
                                f"{body['name']}:=VALUE)")
         elif kind == "node":
             specs += _node_specs(body, args, where)
         else:
-            raise I24Error(f"{where}: unknown entry {kind!r} (arg or node)")
+            raise ConfigError(f"{where}: unknown entry {kind!r} (arg or node)")
     unknown = set(given) - set(args)
     if unknown:
-        raise I24Error(f"{path}: no arg named {', '.join(sorted(unknown))}")
+        raise ConfigError(f"{path}: no arg named {', '.join(sorted(unknown))}")
     return specs
 
 
 def _node_specs(body: dict[str, Any], args: dict[str, Any], where: str) -> list[NodeSpec]:
     unknown = set(body) - _NODE_KEYS
     if unknown:
-        raise I24Error(f"{where}: unknown node key(s) {', '.join(sorted(unknown))}")
+        raise ConfigError(f"{where}: unknown node key(s) {', '.join(sorted(unknown))}")
     if "exec" not in body:
-        raise I24Error(f"{where}: node needs 'exec'")
+        raise ConfigError(f"{where}: node needs 'exec'")
     loop_var = body.get("for_each")
     values: Any = [None]
     if loop_var is not None:
         values = args.get(loop_var)
         if not isinstance(values, list):
-            raise I24Error(f"{where}: for_each {loop_var!r} needs a list arg")
+            raise ConfigError(f"{where}: for_each {loop_var!r} needs a list arg")
     out = []
     for v in values:
         scope = dict(args) if loop_var is None else {**args, loop_var: v}

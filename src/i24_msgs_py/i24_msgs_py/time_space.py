@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from i24_msgs_py.errors import ConfigError
+
 __all__ = ["TimeSpaceRaster"]
 
 _DIRECTIONS = ((-1, "westbound (WB)"), (1, "eastbound (EB)"))
@@ -46,8 +48,8 @@ class TimeSpaceRaster:
     def __post_init__(self) -> None:
         if not (self.duration_s > 0 and self.dt_s > 0 and self.dx_ft > 0
                 and self.x_range[1] > self.x_range[0]):
-            raise ValueError("TimeSpaceRaster: needs duration_s, dt_s, dx_ft > 0 and "
-                             "x_range lo < hi")
+            raise ConfigError("TimeSpaceRaster: needs duration_s, dt_s, dx_ft > 0 and "
+                              "x_range lo < hi")
         shape = (int(np.ceil((self.x_range[1] - self.x_range[0]) / self.dx_ft)),
                  int(np.ceil(self.duration_s / self.dt_s)))
         self._counts = {d: np.zeros(shape, np.int64) for d, _ in _DIRECTIONS}

@@ -8,6 +8,8 @@ from __future__ import annotations
 import re
 from typing import Any
 
+from i24_msgs_py.errors import ConfigError
+
 __all__ = [
     "DIAGNOSTICS_TOPIC",
     "FAN_IN_DEPTH",
@@ -43,8 +45,8 @@ _PER_CAMERA = re.compile(rf"^{NAMESPACE}/([A-Za-z][A-Za-z0-9_]*)/")
 
 def _check_camera(camera_id: str) -> str:
     if not _CAMERA.match(camera_id):
-        raise ValueError(f"camera id {camera_id!r} is not a valid ROS name token "
-                         "(letters, digits, '_', starting with a letter)")
+        raise ConfigError(f"camera id {camera_id!r} is not a valid ROS name token "
+                          "(letters, digits, '_', starting with a letter)")
     return camera_id
 
 

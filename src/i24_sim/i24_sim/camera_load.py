@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from i24_calib.calibration import Calibration
+from i24_msgs_py.errors import ConfigError
 from i24_sim.drift import DriftModel
 from i24_sim.scenario import load_scenario
 from i24_sim.site_setup import reference_for, site_for
@@ -51,8 +52,8 @@ def camera_load(n_cameras: int, boxes: int = 20, seed: int = 0,
     """``n_cameras`` cameras (poles of 3) with ``boxes`` boxes each; ``undefined_sides``:
     camera-sides without a homography (App. 8), e.g. ``("P01C01_EB",)``."""
     if n_cameras < 1 or boxes < 1:
-        raise ValueError(f"camera_load: n_cameras ({n_cameras}) and boxes ({boxes}) must be "
-                         ">= 1")
+        raise ConfigError(f"camera_load: n_cameras ({n_cameras}) and boxes ({boxes}) must be "
+                          ">= 1")
     poles = math.ceil(n_cameras / 3)
     scenario = load_scenario(
         road={"poles": poles, "length_ft": _POLE_SPACING_FT * poles + _ROAD_MARGIN_FT},

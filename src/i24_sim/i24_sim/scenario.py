@@ -1,23 +1,21 @@
 """Scenario files: a validated, typed description of one synthetic run (``scenarios/*.yaml``).
 
-Every section is a frozen dataclass; unknown keys, wrong types and out-of-range values raise
-:class:`ScenarioError` naming the key (``traffic.demand_veh_h: must be > 0``).
+Every section is a frozen dataclass whose fields declare their ranges and choices
+(:func:`i24_msgs_py.settings.setting`); unknown keys, wrong types and out-of-range values
+raise :class:`ScenarioError` naming the key (``traffic.demand_veh_h: must be > 0``).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import re
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from i24_msgs_py.classes import class_from_name
 from i24_msgs_py.errors import I24Error
+from i24_msgs_py.settings import bind, check_settings, is_number, read_yaml_mapping, setting
 
 __all__ = [
     "DetectionConfig",
@@ -47,14 +45,8 @@ class ScenarioError(I24Error, ValueError):
     """A scenario file is invalid; the message names the file and key."""
 
 
-def _positive(name: str, value: float, strict: bool = True) -> None:
-    if not (value > 0 if strict else value >= 0):
-        raise ScenarioError(f"{name}: must be {'>' if strict else '>='} 0, got {value}")
-
-
-def _fraction(name: str, value: float) -> None:
-    if not 0.0 <= value <= 1.0:
-        raise ScenarioError(f"{name}: must be in [0, 1], got {value}")
+def _check(section: Any, where: str) -> None:
+    check_settings(section, where, ScenarioError)
 
 
 @dataclass(frozen=True)
@@ -67,63 +59,55 @@ class RoadConfig:
     (> 0) ends the road there instead of at the median curve's end.
     """
 
-    source: str = "builtin"
+    source: str = setting("builtin", choices=("builtin", "calibration"))
     calibration: str = ""
     cameras: tuple[str, ...] = ()
-    poles: int = 4
-    cameras_per_pole: int = 3
-    pole_spacing_ft: float = 600.0
-    camera_height_ft: float = 110.0
-    length_ft: float = 6000.0
-    curve_radius_ft: float = 6000.0
-    yellow_offset_ft: float = 10.0
-    lanes: int = 4
-    lane_width_ft: float = 12.0
-    image_width: int = 960
-    image_height: int = 540
-    focal_px: float = 1000.0
-    x_max_ft: float = 0.0
+    poles: int = setting(4, gt=0)
+    cameras_per_pole: int = setting(3, gt=0)
+    pole_spacing_ft: float = setting(600.0, gt=0)
+    camera_height_ft: float = setting(110.0, gt=0)
+    length_ft: float = setting(6000.0, gt=0)
+    curve_radius_ft: float = setting(6000.0, gt=0)
+    yellow_offset_ft: float = setting(10.0, gt=0)
+    lanes: int = setting(4, gt=0)
+    lane_width_ft: float = setting(12.0, gt=0)
+    image_width: int = setting(960, gt=0)
+    image_height: int = setting(540, gt=0)
+    focal_px: float = setting(1000.0, gt=0)
+    x_max_ft: float = setting(0.0, ge=0)
 
     def validate(self) -> None:
-        if self.source not in ("builtin", "calibration"):
-            raise ScenarioError(f"road.source: must be 'builtin' or 'calibration', got "
-                                f"{self.source!r}")
+        _check(self, "road")
         if self.source == "calibration" and not (self.calibration and self.cameras):
             raise ScenarioError("road.calibration and road.cameras are needed with "
                                 "source: calibration")
-        for name in ("poles", "cameras_per_pole", "lanes", "image_width", "image_height"):
-            _positive(f"road.{name}", getattr(self, name))
-        for name in ("pole_spacing_ft", "camera_height_ft", "length_ft", "curve_radius_ft",
-                     "yellow_offset_ft", "lane_width_ft", "focal_px"):
-            _positive(f"road.{name}", getattr(self, name))
-        _positive("road.x_max_ft", self.x_max_ft, strict=False)
 
 
 @dataclass(frozen=True)
 class TrafficConfig:
     """SUMO demand: flows per direction and a temporary bottleneck that makes a wave."""
 
-    demand_veh_h: float = 5500.0
-    warmup_s: float = 150.0
+    demand_veh_h: float = setting(5500.0, gt=0)
+    warmup_s: float = setting(150.0, ge=0)
     class_mix: dict[str, float] = field(default_factory=lambda: {
         "sedan": 0.45, "midsize": 0.25, "van": 0.06, "pickup": 0.12, "semi": 0.08,
         "truck": 0.03, "motorcycle": 0.01})
     bottleneck_x_ft: float = 4200.0
-    bottleneck_speed_mph: float = 10.0
-    bottleneck_lanes_closed: int = 2
+    bottleneck_speed_mph: float = setting(10.0, gt=0)
+    bottleneck_lanes_closed: int = setting(2, ge=0)
     bottleneck_start_s: float = -110.0   # relative to the recording start (warm-up < 0)
-    bottleneck_duration_s: float = 100.0
-    speed_limit_mph: float = 70.0
+    bottleneck_duration_s: float = setting(100.0, ge=0)
+    speed_limit_mph: float = setting(70.0, gt=0)
     #: ``{start_s: factor}``: piecewise-constant demand (``demand_veh_h`` x factor from each
     #: start, relative to the recording start; before the first, the first factor); empty:
     #: constant demand.
     demand_profile: dict[str, float] = field(default_factory=dict)
     #: how often drivers decide (s; 0: every step): 0.5 s is a human reaction time and
     #: makes SUMO several times faster on a crowded corridor
-    action_step_s: float = 0.0
+    action_step_s: float = setting(0.0, ge=0)
     #: SUMO's step (s; 0: one frame): a whole number of frames, the truth in between
     #: interpolated linearly (0.5 s runs the corridor hour ~5 times faster)
-    sumo_step_s: float = 0.0
+    sumo_step_s: float = setting(0.0, ge=0)
 
     def demand_segments(self) -> list[tuple[float, float]]:
         """``[(start_s, veh_h), ...]`` sorted by start (one segment when constant)."""
@@ -134,19 +118,14 @@ class TrafficConfig:
                 for i, (t, f) in enumerate(pairs)]
 
     def validate(self) -> None:
-        _positive("traffic.demand_veh_h", self.demand_veh_h)
+        _check(self, "traffic")
         for key, factor in self.demand_profile.items():
-            if not _is_number(key):
+            if not is_number(key):
                 raise ScenarioError(f"traffic.demand_profile.{key}: the keys are start times "
                                     "in s (numbers)")
-            _positive(f"traffic.demand_profile.{key}", factor, strict=False)
-        _positive("traffic.warmup_s", self.warmup_s, strict=False)
-        _positive("traffic.speed_limit_mph", self.speed_limit_mph)
-        _positive("traffic.action_step_s", self.action_step_s, strict=False)
-        _positive("traffic.sumo_step_s", self.sumo_step_s, strict=False)
-        _positive("traffic.bottleneck_speed_mph", self.bottleneck_speed_mph)
-        _positive("traffic.bottleneck_duration_s", self.bottleneck_duration_s, strict=False)
-        _positive("traffic.bottleneck_lanes_closed", self.bottleneck_lanes_closed, strict=False)
+            if factor < 0:
+                raise ScenarioError(f"traffic.demand_profile.{key}: must be >= 0, got "
+                                    f"{factor}")
         if not self.class_mix or any(v < 0 for v in self.class_mix.values()):
             raise ScenarioError("traffic.class_mix: needs non-negative shares")
         if sum(self.class_mix.values()) <= 0:
@@ -162,18 +141,15 @@ class TrafficConfig:
 class DriftConfig:
     """Pole sway: a slow tilt plus minute-scale fluctuations (radians of camera rotation)."""
 
-    tilt_rad_per_hour: float = 0.004
-    fluctuation_rad: float = 0.003
-    fluctuation_period_s: float = 90.0
-    reference_noise_px: float = 1.0
-    pivot: str = "camera"              # "camera" (turns about its centre) or "base" (leans)
+    tilt_rad_per_hour: float = setting(0.004, ge=0)
+    fluctuation_rad: float = setting(0.003, ge=0)
+    fluctuation_period_s: float = setting(90.0, gt=0)
+    reference_noise_px: float = setting(1.0, ge=0)
+    #: ``camera`` (turns about its centre) or ``base`` (leans)
+    pivot: str = setting("camera", choices=("camera", "base"))
 
     def validate(self) -> None:
-        for name in ("tilt_rad_per_hour", "fluctuation_rad", "reference_noise_px"):
-            _positive(f"drift.{name}", getattr(self, name), strict=False)
-        _positive("drift.fluctuation_period_s", self.fluctuation_period_s)
-        if self.pivot not in ("camera", "base"):
-            raise ScenarioError(f"drift.pivot: must be 'camera' or 'base', got {self.pivot!r}")
+        _check(self, "drift")
 
 
 @dataclass(frozen=True)
@@ -181,76 +157,56 @@ class RenderConfig:
     """Frames: JPEG images per camera (``enabled: false`` writes detections only)."""
 
     enabled: bool = True
-    jpeg_quality: int = 75
-    noise_sigma: float = 2.0
+    jpeg_quality: int = setting(75, ge=1, le=100)
+    noise_sigma: float = setting(2.0, ge=0)
     blur: bool = False
-    illumination: float = 0.0          # relative amplitude of slow brightness changes
-    illumination_period_s: float = 40.0
-    every_n_frames: int = 1            # frames only every n-th step (backgrounds need 1-2 fps)
+    #: relative amplitude of slow brightness changes
+    illumination: float = setting(0.0, ge=0, lt=1)
+    illumination_period_s: float = setting(40.0, gt=0)
+    #: frames only every n-th step (backgrounds need 1-2 fps)
+    every_n_frames: int = setting(1, ge=1)
     roadside: bool = False             # sound wall, light poles and their moving shadows
     sun_azimuth_deg: float = 135.0     # at the start, clockwise from north
-    sun_elevation_deg: float = 45.0
+    sun_elevation_deg: float = setting(45.0, ge=5, le=90)
     sun_deg_per_hour: float = 15.0     # azimuth rate (Earth's rotation)
 
     def validate(self) -> None:
-        if self.every_n_frames < 1:
-            raise ScenarioError(f"render.every_n_frames: must be >= 1, got {self.every_n_frames}")
-        if not 1 <= self.jpeg_quality <= 100:
-            raise ScenarioError(f"render.jpeg_quality: must be in [1, 100], got "
-                                f"{self.jpeg_quality}")
-        _positive("render.noise_sigma", self.noise_sigma, strict=False)
-        if not 0.0 <= self.illumination < 1.0:
-            raise ScenarioError(f"render.illumination: must be in [0, 1), got "
-                                f"{self.illumination}")
-        _positive("render.illumination_period_s", self.illumination_period_s)
-        if not 5.0 <= self.sun_elevation_deg <= 90.0:
-            raise ScenarioError(f"render.sun_elevation_deg: must be in [5, 90], got "
-                                f"{self.sun_elevation_deg}")
+        _check(self, "render")
 
 
 @dataclass(frozen=True)
 class DetectionConfig:
     """How the simulated detector errs."""
 
-    corner_noise_px: float = 1.5
-    miss_rate: float = 0.03
-    far_miss_rate: float = 0.25
-    far_range_ft: float = 600.0
-    occluded_miss_rate: float = 0.6
-    false_positives_per_frame: float = 0.2
-    duplicate_rate: float = 0.03
-    class_confusion: float = 0.05
-    min_visible_fraction: float = 0.25
+    corner_noise_px: float = setting(1.5, ge=0)
+    miss_rate: float = setting(0.03, ge=0, le=1)
+    far_miss_rate: float = setting(0.25, ge=0, le=1)
+    far_range_ft: float = setting(600.0, gt=0)
+    occluded_miss_rate: float = setting(0.6, ge=0, le=1)
+    false_positives_per_frame: float = setting(0.2, ge=0)
+    duplicate_rate: float = setting(0.03, ge=0, le=1)
+    class_confusion: float = setting(0.05, ge=0, le=1)
+    min_visible_fraction: float = setting(0.25, ge=0, le=1)
     #: how hidden each box is: ``raster`` (its pixels on a 1/4-resolution mask, per frame) or
     #: ``boxes`` (its image rectangle against the nearer ones', a block of frames at once:
     #: corridor scale; needs ``render.enabled: false``)
-    occlusion: str = "raster"
+    occlusion: str = setting("raster", choices=OCCLUSION_MODELS)
 
     def validate(self) -> None:
-        if self.occlusion not in OCCLUSION_MODELS:
-            raise ScenarioError(f"detections.occlusion: must be one of "
-                                f"{', '.join(OCCLUSION_MODELS)}, got {self.occlusion!r}")
-        for name in ("miss_rate", "far_miss_rate", "occluded_miss_rate", "duplicate_rate",
-                     "class_confusion", "min_visible_fraction"):
-            _fraction(f"detections.{name}", getattr(self, name))
-        for name in ("corner_noise_px", "false_positives_per_frame"):
-            _positive(f"detections.{name}", getattr(self, name), strict=False)
-        _positive("detections.far_range_ft", self.far_range_ft)
+        _check(self, "detections")
 
 
 @dataclass(frozen=True)
 class GpsConfig:
     """GPS truth artifacts of the instrumented subset (seed: ~1 s dropouts, small bias)."""
 
-    instrumented_fraction: float = 0.1
-    dropout_rate_per_s: float = 0.02
-    dropout_s: float = 1.0
-    bias_ft: float = 1.0
+    instrumented_fraction: float = setting(0.1, ge=0, le=1)
+    dropout_rate_per_s: float = setting(0.02, ge=0)
+    dropout_s: float = setting(1.0, ge=0)
+    bias_ft: float = setting(1.0, ge=0)
 
     def validate(self) -> None:
-        _fraction("gps.instrumented_fraction", self.instrumented_fraction)
-        for name in ("dropout_rate_per_s", "dropout_s", "bias_ft"):
-            _positive(f"gps.{name}", getattr(self, name), strict=False)
+        _check(self, "gps")
 
 
 @dataclass(frozen=True)
@@ -308,15 +264,13 @@ class OutputConfig:
         image_truth: also write every camera's truth pixel boxes (``truth/boxes_image``).
     """
 
-    block_s: float = 10.0
-    workers: int = 0
-    split_mb: float = 0.0
+    block_s: float = setting(10.0, gt=0)
+    workers: int = setting(0, ge=0)
+    split_mb: float = setting(0.0, ge=0)
     image_truth: bool = True
 
     def validate(self) -> None:
-        _positive("output.block_s", self.block_s)
-        _positive("output.workers", self.workers, strict=False)
-        _positive("output.split_mb", self.split_mb, strict=False)
+        _check(self, "output")
 
 
 @dataclass(frozen=True)
@@ -324,8 +278,8 @@ class Scenario:
     """One synthetic run."""
 
     name: str = "default"
-    duration_s: float = 60.0
-    fps: float = 10.0
+    duration_s: float = setting(60.0, gt=0)
+    fps: float = setting(10.0, gt=0)
     start_time_s: float = 1_700_000_000.0
     road: RoadConfig = field(default_factory=RoadConfig)
     traffic: TrafficConfig = field(default_factory=TrafficConfig)
@@ -337,11 +291,10 @@ class Scenario:
     output: OutputConfig = field(default_factory=OutputConfig)
 
     def validate(self) -> None:
-        _positive("duration_s", self.duration_s)
         if self.duration_s > MAX_DURATION_S:
             raise ScenarioError(f"duration_s: at most {MAX_DURATION_S:g} s (a day), got "
                                 f"{self.duration_s:g}")
-        _positive("fps", self.fps)
+        _check(self, "")
         if self.fps not in (1.0, 2.0, 5.0, 10.0, 15.0, 30.0):
             raise ScenarioError(f"fps: must be one of 1, 2, 5, 10, 15, 30, got {self.fps}")
         for part in (self.road, self.traffic, self.drift, self.render, self.detections,
@@ -365,92 +318,15 @@ class Scenario:
         return int(round(self.duration_s * self.fps))
 
 
-def _build(cls: type, data: Any, where: str) -> Any:
-    if not isinstance(data, dict):
-        raise ScenarioError(f"{where or 'scenario'}: must be a mapping")
-    hints = typing.get_type_hints(cls)
-    known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ScenarioError(f"{where + '.' if where else ''}{unknown[0]}: unknown key "
-                            f"(known: {', '.join(sorted(known))})")
-    kwargs = {}
-    for key, value in data.items():
-        name = f"{where}.{key}" if where else key
-        kwargs[key] = _convert(hints[key], value, name)
-    return cls(**kwargs)
-
-
-def _convert(hint: Any, value: Any, name: str) -> Any:
-    """``value`` as the field type ``hint``; a ScenarioError naming the key otherwise."""
-    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
-        return _build(hint, value, name)
-    origin = typing.get_origin(hint)
-    ok = True
-    if hint is bool:
-        ok = isinstance(value, bool)
-    elif hint in (int, float):
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and (
-            hint is float or float(value).is_integer())
-        if ok and not math.isfinite(value):
-            raise ScenarioError(f"{name}: must be a finite number, got {value!r}")
-        value = hint(value) if ok else value
-    elif hint is str:
-        ok = isinstance(value, str)
-    elif origin is tuple:
-        ok = isinstance(value, (list, tuple)) and all(isinstance(v, (str, int)) for v in value)
-        value = tuple(str(v) for v in value) if ok else value
-    elif origin is dict and name.startswith("artifacts."):
-        ok = isinstance(value, dict) and all(isinstance(v, list) for v in value.values())
-        value = {str(k): [list(map(float, pt)) for pt in v] for k, v in value.items()} \
-            if ok else value
-    elif origin is dict:
-        ok = isinstance(value, dict) and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for v in value.values())
-        value = {str(k): float(v) for k, v in value.items()} if ok else value
-    if not ok:
-        hint_name = getattr(hint, "__name__", hint)
-        extra = ""
-        if hint in (int, float) and isinstance(value, str) and _is_number(value):
-            extra = f" (YAML reads {value} as text: write it as 1.0e+9 style or in full)"
-        raise ScenarioError(f"{name}: expected {hint_name}, got {value!r}{extra}")
-    return value
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
 def load_scenario(path: str | Path | None = None, **overrides: Any) -> Scenario:
     """Read and validate a scenario YAML file (None: the built-in default)."""
     data: dict[str, Any] = {}
     if path is not None:
         path = Path(path)
-        try:
-            loaded = yaml.safe_load(path.read_text())
-        except FileNotFoundError:
-            raise ScenarioError(f"{path}: no such scenario file") from None
-        except IsADirectoryError:
-            raise ScenarioError(f"{path}: is a folder, not a scenario file") from None
-        except UnicodeDecodeError:
-            raise ScenarioError(f"{path}: not a text (UTF-8) file") from None
-        except yaml.YAMLError as exc:
-            raise ScenarioError(f"{path}: not valid YAML ({exc})") from None
-        if loaded is None:
-            raise ScenarioError(f"{path}: empty scenario file (an empty mapping {{}} takes "
-                                "every default)")
-        if not isinstance(loaded, dict):
-            raise ScenarioError(f"{path}: must be a mapping of sections, got a "
-                                f"{type(loaded).__name__}")
-        data = loaded
+        data = read_yaml_mapping(path, ScenarioError, "scenario")
     data.update(overrides)
     try:
-        scenario = _build(Scenario, data, "")
+        scenario = bind(Scenario, data, "", ScenarioError)
         scenario.validate()
     except ScenarioError as exc:
         raise ScenarioError(f"{path or 'scenario'}: {exc}") from None

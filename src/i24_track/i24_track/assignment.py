@@ -15,6 +15,8 @@ from scipy import sparse
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import connected_components
 
+from i24_msgs_py.errors import ConfigError
+
 __all__ = ["NEAR_TIE", "PROPAGATION_ROUNDS", "greedy_assignment", "sparse_assignment"]
 
 _EMPTY = np.zeros(0, np.int64)
@@ -188,7 +190,7 @@ def sparse_assignment(i: np.ndarray, j: np.ndarray, cost: np.ndarray, n_rows: in
     if solver == "greedy":
         return greedy_assignment(i, j, cost)
     if solver != "hungarian":
-        raise ValueError(f"solver must be 'hungarian' or 'greedy', got {solver!r}")
+        raise ConfigError(f"solver must be 'hungarian' or 'greedy', got {solver!r}")
     lone, deg_r, deg_c = _lone(i, j, n_rows, n_cols)
     if lone.all():
         return i.copy(), j.copy()

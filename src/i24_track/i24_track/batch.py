@@ -31,7 +31,6 @@ from i24_track.projection import ProjectionStats, TimedCalibration
 from i24_track.step import Step, step_key
 from i24_track.stream_steps import REORDER_S, stream_image_steps
 from i24_track.trackers import KalmanTracker
-from i24_track.trackers.oracle import OracleTracker
 from i24_track.trajectories import Trajectory
 
 __all__ = ["TrackRun", "has_roadway_detections", "roadway_detection_steps", "roadway_steps",
@@ -156,7 +155,7 @@ def track_to_bags(trackers: Mapping[str, KalmanTracker], steps: Iterable[Step],
     rasters = rasters or {}
     runs = {name: TrackRun() for name in trackers}
     streams = {name: FrameStream(t.log, t.config.min_length,
-                                 rejoin_s=REJOIN_S if isinstance(t, OracleTracker) else 0.0)
+                                 rejoin_s=REJOIN_S if t.cascade.reuses_ids else 0.0)
                for name, t in trackers.items()}   # only the Oracle gives an id back
     seen: dict[str, set[int]] = {name: set() for name in trackers}
     steps = iter(steps)

@@ -15,16 +15,14 @@ import math
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
 
 from i24_calib.calibration import Calibration
-from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.cli_args import number
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.time_space import TimeSpaceRaster
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRUTH_TOPIC
 from i24_track.batch import (
     has_roadway_detections,
     stream_roadway_detection_steps,
@@ -40,13 +38,10 @@ from i24_track.eval_inputs import (
     write_source,
 )
 from i24_track.eval_stream import stream_frames
-from i24_track.evaluate import RoadwayEvaluation, score_tracks, stream_evaluation
-from i24_track.gps_stream import GpsEvaluation, stream_score_gps
 from i24_track.plots import error_plot, time_space_plot
 from i24_track.projection import ProjectionStats
-from i24_track.protocol import GpsProtocol, score_gps
-from i24_track.scored_pairs import ScoredPairs, first_state_stamp
-from i24_track.split_sizes import exact_size_table
+from i24_track.scored_pairs import first_state_stamp
+from i24_track.scoring import ScoreOptions, score_bags
 from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 
@@ -62,6 +57,16 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
     if covered:
         return float(covered[0]), float(covered[1])
     return 0.0, 23_000.0  # the seed's evaluation range
+
+
+def _class_sizes(bag: Path, calibration: Path | None
+                 ) -> dict[int, tuple[float, float, float]] | None:
+    """The calibration's fitted class sizes, the tracker's size priors (None: a bag of
+    roadway detections without a calibration; the tracker's defaults)."""
+    folder = calibration or bag / "calibration"
+    if not folder.is_dir():
+        return None
+    return {int(c): size for c, size in Calibration.load(folder).class_sizes.items()}
 
 
 def _steps(bag: Path, calibration: Path | None, homographies: Sequence[Path] = (),
@@ -139,7 +144,9 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
     steps = _steps(args.bag, args.calibration, args.homographies, args.step_s,
                    progress=not args.quiet, strict=args.strict, stats=stats)
     truth = load_truth(args.bag) if args.tracker == "oracle" else None
-    run = track_to_bags({args.tracker: make_tracker(args.tracker, truth=truth)}, steps,
+    tracker = make_tracker(args.tracker, truth=truth,
+                           class_sizes=_class_sizes(args.bag, args.calibration))
+    run = track_to_bags({args.tracker: tracker}, steps,
                         {args.tracker: args.out}, progress=not args.quiet,
                         rasters=rasters)[args.tracker]
     write_source(args.out, args.bag, {"tracker": args.tracker})
@@ -200,16 +207,15 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
         raise I24Error(f"{args.truth}: no truth on {TRUTH_TOPIC}")
     det_range = detections_time_range(args.detections or truth_bag)
     x_range = _covered(truth_bag, args.x_range)
-    report: dict[str, Any] = {}
-    if args.gps:
-        gps = _stream_gps_eval(args, gps_topic, x_range, det_range,   # type: ignore[arg-type]
-                               report)
-        ev, n_steps, truth, tracks = gps.evaluation, gps.steps, gps.truth, gps.tracks
-    else:
-        ev, n_steps, span = _stream_truth_eval(args, x_range, det_range, report)
-    scores, errors, per_vehicle = ev.scores, ev.errors, ev.per_vehicle
-    n_dropped = int(report.get("dropped_nonfinite", 0))
-    problems = report.get("problems", ())
+    options = ScoreOptions(gps=bool(args.gps), truth_topic=gps_topic or TRUTH_TOPIC,
+                           median_size=not args.no_median_size, per_vehicle=bool(args.plots),
+                           keep_frames=bool(args.plots), allow_truncated=args.allow_truncated,
+                           drop_nonfinite=args.drop_nonfinite)
+    run = score_bags(args.tracks, truth_bag, det_range, x_range, options)
+    n_steps, n_dropped, problems = run.steps, run.dropped_nonfinite, run.problems
+    scores, errors, per_vehicle = (run.evaluation.scores, run.evaluation.errors,
+                                   run.evaluation.per_vehicle)
+    truth, tracks = run.truth_frames, run.track_frames
     for problem in problems:
         print(f"i24-eval: warning: {problem}", file=sys.stderr)
     dropped = f", {n_dropped} non-finite states dropped" if n_dropped else ""
@@ -224,8 +230,8 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
             "dropped_nonfinite": n_dropped, "truncated": bool(problems)}))
     if args.plots:   # the time-space figure holds the frames (small runs)
         args.plots.mkdir(parents=True, exist_ok=True)
-        if not args.gps:
-            lo, hi = span
+        if run.span is not None:          # exact truth: read again, in the scored range
+            lo, hi = run.span
             truth = [t for t in load_truth(truth_bag) if lo <= t.stamp_ns <= hi]
             tracks = load_tracks(args.tracks, allow_truncated=True,
                                  drop_nonfinite=args.drop_nonfinite).frames
@@ -234,61 +240,6 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
         error_plot(per_vehicle, args.plots / "errors.png")
         print(f"plots: {args.plots / 'time_space.png'}, {args.plots / 'errors.png'}")
     return 0
-
-
-def _stream_gps_eval(args: argparse.Namespace, topic: str, x_range: tuple[float, float],
-                     det_range: tuple[int, int], report: dict[str, object]) -> GpsEvaluation:
-    """Tracks vs GPS truth with the seed's App. 6.1 protocol, both streamed from their bags
-    (bounded memory, :mod:`i24_track.gps_stream`); with --plots the grid frames are kept."""
-
-    def tracks() -> Iterator[TracksArray]:
-        return stream_frames(args.tracks, TRACKS_TOPIC, allow_truncated=args.allow_truncated,
-                             drop_nonfinite=args.drop_nonfinite, report=report)
-
-    def truth() -> Iterator[TracksArray]:
-        seen: dict[str, object] = {}
-        yield from stream_frames(args.gps, topic, check=False, allow_truncated=True,
-                                 report=seen)
-        problems = seen.get("problems") or ()
-        if problems:
-            raise I24Error(f"{problems[0]}; the truth must be whole")   # type: ignore[index]
-
-    protocol = GpsProtocol(x_range=x_range, median_size=not args.no_median_size)
-    names = (f"{args.gps}: {topic}", f"{args.tracks}: {TRACKS_TOPIC}")
-    return stream_score_gps(truth, tracks, det_range, protocol, names,
-                            per_vehicle=bool(args.plots), keep_frames=bool(args.plots))
-
-
-def _stream_truth_eval(args: argparse.Namespace, x_range: tuple[float, float],
-                       det_range: tuple[int, int], report: dict[str, object]
-                       ) -> tuple[RoadwayEvaluation, int, tuple[int, int]]:
-    """Tracks vs the exact truth in the scored range (App. 6.1 rule 1: the truth's within
-    ``det_range``, found while reading), both streamed from their bags (bounded memory):
-    one pass for the median sizes, then the evaluator's.  Returns the evaluation, its
-    steps and the scored range (ns)."""
-
-    def tracks() -> Iterator[TracksArray]:
-        return stream_frames(args.tracks, TRACKS_TOPIC, allow_truncated=args.allow_truncated,
-                             drop_nonfinite=args.drop_nonfinite, report=report)
-
-    def truth() -> Iterator[TracksArray]:
-        return stream_frames(args.truth, TRUTH_TOPIC, check=False)
-
-    pairs = ScoredPairs(truth, tracks, det_range, f"{args.truth}: no truth on {TRUTH_TOPIC}")
-    steps = [0]
-
-    def counted() -> Iterator[tuple[TracksArray, TracksArray | None]]:
-        steps[0] = 0
-        for pair in pairs():
-            steps[0] += 1
-            yield pair
-
-    sizes = None if args.no_median_size else exact_size_table(tracks)
-    ev = stream_evaluation(counted, x_range, per_vehicle=bool(args.plots),
-                           tracker_sizes=sizes)
-    if pairs.span is None:           # set by every complete reading
-        raise I24Error(f"{args.truth}: the evaluation ended before the truth did")
-    return ev, steps[0], pairs.span
 
 
 def _cmd_bench(argv: Sequence[str] | None) -> int:
@@ -314,7 +265,10 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     truth_bag = args.gps or args.truth or args.bag
     truth = load_truth(truth_bag, gps_topic_or_truth(truth_bag) if args.gps else TRUTH_TOPIC)
     x_range = _covered(truth_bag, None)
-    det_range = detections_time_range(args.bag) if args.gps else None
+    det_range = detections_time_range(args.bag)
+    options = ScoreOptions(gps=bool(args.gps),
+                           truth_topic=gps_topic_or_truth(truth_bag) if args.gps
+                           else TRUTH_TOPIC)
     args.out.mkdir(parents=True, exist_ok=True)
     lines = ["| tracker | HOTA | DetA | AssA | MOTA | IDF1 | Recall | IDs/GT | IDsw | det/s |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -323,16 +277,16 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     for out in outs.values():
         _check_out(out)
     (args.out / "tracks").mkdir(exist_ok=True)
-    trackers = {name: make_tracker(name, truth=truth) for name in args.trackers}
+    sizes = _class_sizes(args.bag, None)
+    trackers = {name: make_tracker(name, truth=truth, class_sizes=sizes)
+                for name in args.trackers}
     steps = _steps(args.bag, None, step_s=args.step_s, progress=not args.quiet,
                    strict=args.strict)   # made once, each step given to every tracker
     rasters = _rasters(args.bag, ["detections", *args.trackers])
     runs = track_to_bags(trackers, steps, outs, progress=not args.quiet, rasters=rasters)
     figures = _save_rasters(rasters, args.out / "figures", args.bag.name)
     for name in args.trackers:
-        tracks = load_tracks(outs[name]).frames
-        s = score_tracks(truth, tracks, x_range) if det_range is None else \
-            score_gps(truth, tracks, det_range, GpsProtocol(x_range=x_range))[0]
+        s = score_bags(outs[name], truth_bag, det_range, x_range, options).evaluation.scores
         rate = runs[name].boxes_per_s
         results[name] = {**s.__dict__, "det_per_s": rate}
         lines.append(f"| {name} | {s.hota:.3f} | {s.det_a:.3f} | {s.ass_a:.3f} | "

@@ -18,7 +18,8 @@ import numpy as np
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cdr import image_boxes_columns
-from i24_msgs_py.errors import I24Error
+from i24_msgs_py.errors import ConfigError, I24Error
+from i24_msgs_py.settings import read_json_mapping
 from i24_msgs_py.topics import GPS_TOPIC, ROADWAY_BOXES_TOPIC, TRACKS_TOPIC, TRUTH_TOPIC
 
 __all__ = [
@@ -138,9 +139,13 @@ def detections_time_range(path: str | Path) -> tuple[int, int]:
     path = Path(path)
     manifest = path / "manifest.json"
     if manifest.is_file():   # a scenario or an imported truth names its detections' range
-        span = json.loads(manifest.read_text()).get("detections_range_ns")
+        span = read_json_mapping(manifest, what="manifest").get("detections_range_ns")
         if span:
-            return int(span[0]), int(span[1])
+            try:
+                return int(span[0]), int(span[1])
+            except (TypeError, ValueError, IndexError, KeyError):
+                raise ConfigError(f"expected [first, last] ns, got {span!r}", path=manifest,
+                                  key="detections_range_ns") from None
     reader = BagReader(path)
     image = [t for t in reader.topics() if t.endswith("/boxes_image") and "/truth/" not in t]
     stamps = [s for s, _, _, cls, _ in (image_boxes_columns(m.data)
@@ -159,13 +164,13 @@ def scenario_id(bag: str | Path) -> str | None:
     manifest = Path(bag) / "manifest.json"
     if not manifest.is_file():
         return None
-    try:
-        doc = json.loads(manifest.read_text())
-    except json.JSONDecodeError as exc:
-        raise I24Error(f"{manifest}: not valid JSON ({exc})") from None
+    doc = read_json_mapping(manifest, what="manifest")
     if "id" in doc:
         return str(doc["id"])
     scenario = doc.get("scenario", {})
+    if not isinstance(scenario, dict):
+        raise ConfigError(f"expected an object, got {type(scenario).__name__}", path=manifest,
+                          key="scenario")
     return f"{scenario.get('name', '?')}/seed {doc.get('seed', '?')}"
 
 
@@ -175,7 +180,7 @@ def check_same_scenario(tracks: str | Path, truth: str | Path, force: bool = Fal
     source = Path(tracks) / SOURCE_FILE
     if force or not source.is_file():
         return
-    made_from = json.loads(source.read_text()).get("scenario")
+    made_from = read_json_mapping(source, what="source").get("scenario")
     truth_id = scenario_id(truth)
     if made_from and truth_id and made_from != truth_id:
         raise I24Error(f"{tracks} was tracked on {made_from!r} but {truth} is {truth_id!r}: "

@@ -28,6 +28,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from i24_msgs_py.arrays import TracksArray, TrackStatus
+from i24_msgs_py.errors import ConfigError
 from i24_track.state_table import frames_from_table
 from i24_track.trajectories import TrajectoryLog
 
@@ -52,8 +53,8 @@ class FrameStream:
     def __init__(self, log: TrajectoryLog, min_length: int = 1, rejoin_s: float = 0.0,
                  drain_every: int = DRAIN_EVERY_STEPS) -> None:
         if rejoin_s < 0 or drain_every < 1 or min_length < 1:
-            raise ValueError("FrameStream: rejoin_s must be >= 0, drain_every and "
-                             "min_length >= 1")
+            raise ConfigError("FrameStream: rejoin_s must be >= 0, drain_every and "
+                              "min_length >= 1")
         self.log = log
         self.min_length = min_length
         self.rejoin_ns = int(rejoin_s * _NS)

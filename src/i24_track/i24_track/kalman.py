@@ -21,13 +21,14 @@ matrix form's to the bit, on any machine.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from i24_msgs_py.classes import MEAN_SIZE_FT, NUM_CLASSES
 
-__all__ = ["KalmanBank", "KalmanParams", "fused_multiply_add"]
+__all__ = ["KalmanBank", "KalmanFilter", "KalmanParams", "class_size_table", "fused_multiply_add"]
 
 STATE_DIM, MEAS_DIM = 6, 5
 _STEP_S = 0.1
@@ -104,9 +105,103 @@ class KalmanParams:
             raise ValueError(f"KalmanParams: class_sizes needs {NUM_CLASSES} positive "
                              "(l, w, h) triples")
 
+    def with_class_sizes(self, sizes: Mapping[int, Sequence[float]] | None
+                         ) -> KalmanParams:
+        """A copy whose size priors are ``sizes`` (class id -> (l, w, h) ft, e.g. a
+        calibration's ``class_sizes`` fitted by the I-24 authors); a class it lacks keeps
+        :data:`~i24_msgs_py.classes.MEAN_SIZE_FT`.  ``None``: this one."""
+        if sizes is None:
+            return self
+        return replace(self, class_sizes=class_size_table(sizes))
+
+
+def class_size_table(sizes: Mapping[int, Sequence[float]]
+                     ) -> tuple[tuple[float, float, float], ...]:
+    """:attr:`KalmanParams.class_sizes` from a mapping class id -> (l, w, h) ft (missing
+    classes: :data:`~i24_msgs_py.classes.MEAN_SIZE_FT`); an unknown class id is an error."""
+    unknown = sorted(int(k) for k in sizes if not 0 <= int(k) < NUM_CLASSES)
+    if unknown:
+        raise ValueError(f"class_sizes: unknown class id(s) {unknown}")
+    table = {int(k): tuple(float(v) for v in size) for k, size in sizes.items()}
+    out = []
+    for c in sorted(MEAN_SIZE_FT):
+        size = table.get(int(c), MEAN_SIZE_FT[c])
+        if len(size) != 3:
+            raise ValueError(f"class_sizes: class {int(c)} needs (l, w, h), got {size}")
+        out.append((float(size[0]), float(size[1]), float(size[2])))
+    return tuple(out)
+
+
+class KalmanFilter:
+    """The filter's arithmetic on arrays its caller holds (a tracker's table columns).
+
+    A track set is three arrays of N rows: ``x`` (N, 6) states [x, y, l, w, h, v],
+    ``var`` (N, 6) the covariances' diagonals and ``xv`` (N, 2) their only off-diagonal
+    entries [P[x, v], P[v, x]]; :meth:`predict` and :meth:`update` change them in place.
+    """
+
+    def __init__(self, params: KalmanParams | None = None) -> None:
+        self.params = params or KalmanParams()
+        self._p0 = np.asarray(self.params.p0, np.float64)
+        self._q = np.asarray(self.params.q, np.float64)
+        self._r = np.asarray(self.params.r, np.float64)
+        self._sizes = np.asarray(self.params.class_sizes, np.float64).reshape(-1, 3)
+
+    def initial(self, meas: np.ndarray, speed: np.ndarray, classes: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x, var, xv) of new tracks from measurements (K, 5), prior speeds (K,) ft/s and,
+        with ``classes`` (K,) and ``params.class_sizes``, the class size prior."""
+        x = np.column_stack([meas, speed]).astype(np.float64)
+        var = np.broadcast_to(self._p0, (len(meas), STATE_DIM)).copy()
+        if classes is not None and len(self._sizes) and len(meas):
+            prior = self._sizes[np.asarray(classes, np.int64)]
+            p0, r = self._p0[_SIZE], self._r[_SIZE]
+            x[:, _SIZE] = (p0 * meas[:, _SIZE] + r * prior) / (p0 + r)
+            var[:, _SIZE] = p0 * r / (p0 + r)
+        return x, var, np.zeros((len(meas), 2))
+
+    def predict(self, x_all: np.ndarray, var_all: np.ndarray, xv_all: np.ndarray,
+                dt: np.ndarray, index: np.ndarray | None = None) -> None:
+        """Advance rows ``index`` (default: all) by their own dt (seconds, >= 0), in place:
+        ``x += v dt``, ``P = F P F^T + Q dt / 0.1 s``."""
+        sel = slice(None) if index is None else np.asarray(index, np.int64)
+        x, var, xv = x_all[sel], var_all[sel], xv_all[sel]
+        dt = np.broadcast_to(np.asarray(dt, dtype=np.float64).reshape(-1), (len(x),))
+        x[:, _X] = x[:, _X] + dt * x[:, _V]
+        p_xx, p_vv, p_xv, p_vx = var[:, _X], var[:, _V], xv[:, 0], xv[:, 1]
+        # (F P)[x, x], (F P)[x, v] = (F P F^T)[x, v], (F P F^T)[v, x]
+        first = fused_multiply_add(np.stack([dt, dt, p_vv]), np.stack([p_vx, p_vv, dt]),
+                                   np.stack([p_xx, p_xv, p_vx]))
+        fp_xx, fp_xv = first[0], first[1]
+        var[:, _X] = fused_multiply_add(fp_xv, dt, fp_xx)
+        var += self._q * (dt / _STEP_S)[:, None]
+        xv[:, 0], xv[:, 1] = fp_xv, first[2]
+        x_all[sel], var_all[sel], xv_all[sel] = x, var, xv
+
+    def update(self, x_all: np.ndarray, var_all: np.ndarray, xv_all: np.ndarray,
+               index: np.ndarray, meas: np.ndarray) -> None:
+        """Fuse measurements (K, 5) [x, y, l, w, h] into rows ``index`` (K,) (distinct), in
+        place: ``K = P H^T S^-1`` with S = H P H^T + R diagonal."""
+        if len(index) == 0:
+            return
+        x, var, xv = x_all[index], var_all[index], xv_all[index]
+        inv = 1.0 / (var[:, :MEAS_DIM] + self._r)
+        gain = var[:, :MEAS_DIM] * inv                 # K[j, j], j < 5
+        gain_vx = xv[:, 1] * inv[:, _X]                # K[v, x]
+        resid = meas - x[:, :MEAS_DIM]
+        x[:, :MEAS_DIM] = x[:, :MEAS_DIM] + gain * resid
+        x[:, _V] = x[:, _V] + gain_vx * resid[:, _X]
+        var_v = var[:, _V] - gain_vx * xv[:, 0]
+        xv = np.column_stack([xv[:, 0] - gain[:, _X] * xv[:, 0],
+                              xv[:, 1] - gain_vx * var[:, _X]])
+        var[:, :MEAS_DIM] = var[:, :MEAS_DIM] - gain * var[:, :MEAS_DIM]
+        var[:, _V] = var_v
+        x_all[index], var_all[index], xv_all[index] = x, var, xv
+
 
 class KalmanBank:
-    """States (N, 6) and covariances of N tracks (a mutable working set).
+    """States (N, 6) and covariances of N tracks (a mutable working set of its own; the
+    trackers keep theirs as columns of their track table and use :class:`KalmanFilter`).
 
     Attributes:
         x: (N, 6) float64 states [x, y, l, w, h, v].
@@ -115,12 +210,11 @@ class KalmanBank:
     """
 
     def __init__(self, params: KalmanParams | None = None) -> None:
-        self.params = params or KalmanParams()
+        self.filter = KalmanFilter(params)
+        self.params = self.filter.params
         self.x = np.zeros((0, STATE_DIM))
         self.var = np.zeros((0, STATE_DIM))
         self.xv = np.zeros((0, 2))
-        self._q = np.asarray(self.params.q, np.float64)
-        self._r = np.asarray(self.params.r, np.float64)
 
     def __len__(self) -> int:
         return len(self.x)
@@ -136,57 +230,20 @@ class KalmanBank:
 
     def spawn(self, meas: np.ndarray, speed: np.ndarray, classes: np.ndarray | None = None
               ) -> None:
-        """Append tracks initialized from measurements (K, 5), prior speeds (K,) ft/s and,
-        with ``classes`` (K,) and ``params.class_sizes``, the class size prior."""
-        x = np.column_stack([meas, speed]).astype(np.float64)
-        var = np.broadcast_to(np.asarray(self.params.p0, np.float64),
-                              (len(meas), STATE_DIM)).copy()
-        if classes is not None and self.params.class_sizes and len(meas):
-            prior = np.asarray(self.params.class_sizes)[np.asarray(classes, np.int64)]
-            p0 = np.asarray(self.params.p0)[_SIZE]
-            r = np.asarray(self.params.r)[_SIZE]
-            x[:, _SIZE] = (p0 * meas[:, _SIZE] + r * prior) / (p0 + r)
-            var[:, _SIZE] = p0 * r / (p0 + r)
+        """Append tracks (:meth:`KalmanFilter.initial`)."""
+        x, var, xv = self.filter.initial(meas, speed, classes)
         self.x = np.concatenate([self.x, x])
         self.var = np.concatenate([self.var, var])
-        self.xv = np.concatenate([self.xv, np.zeros((len(meas), 2))])
+        self.xv = np.concatenate([self.xv, xv])
 
     def keep(self, mask: np.ndarray) -> None:
         """Drop the tracks where ``mask`` is False."""
         self.x, self.var, self.xv = self.x[mask], self.var[mask], self.xv[mask]
 
     def predict(self, dt: np.ndarray, index: np.ndarray | None = None) -> None:
-        """Advance tracks ``index`` (default: all) by their own dt (seconds, >= 0):
-        ``x += v dt``, ``P = F P F^T + Q dt / 0.1 s``."""
-        sel = slice(None) if index is None else np.asarray(index, np.int64)
-        x, var, xv = self.x[sel], self.var[sel], self.xv[sel]
-        dt = np.broadcast_to(np.asarray(dt, dtype=np.float64).reshape(-1), (len(x),))
-        x[:, _X] = x[:, _X] + dt * x[:, _V]
-        p_xx, p_vv, p_xv, p_vx = var[:, _X], var[:, _V], xv[:, 0], xv[:, 1]
-        # (F P)[x, x], (F P)[x, v] = (F P F^T)[x, v], (F P F^T)[v, x]
-        first = fused_multiply_add(np.stack([dt, dt, p_vv]), np.stack([p_vx, p_vv, dt]),
-                                   np.stack([p_xx, p_xv, p_vx]))
-        fp_xx, fp_xv = first[0], first[1]
-        var[:, _X] = fused_multiply_add(fp_xv, dt, fp_xx)
-        var += self._q * (dt / _STEP_S)[:, None]
-        xv[:, 0], xv[:, 1] = fp_xv, first[2]
-        self.x[sel], self.var[sel], self.xv[sel] = x, var, xv
+        """Advance tracks ``index`` (default: all) by their dt (:meth:`KalmanFilter.predict`)."""
+        self.filter.predict(self.x, self.var, self.xv, dt, index)
 
     def update(self, index: np.ndarray, meas: np.ndarray) -> None:
-        """Fuse measurements (K, 5) [x, y, l, w, h] into tracks ``index`` (K,) (distinct):
-        ``K = P H^T S^-1`` with S = H P H^T + R diagonal."""
-        if len(index) == 0:
-            return
-        x, var, xv = self.x[index], self.var[index], self.xv[index]
-        inv = 1.0 / (var[:, :MEAS_DIM] + self._r)
-        gain = var[:, :MEAS_DIM] * inv                 # K[j, j], j < 5
-        gain_vx = xv[:, 1] * inv[:, _X]                # K[v, x]
-        resid = meas - x[:, :MEAS_DIM]
-        x[:, :MEAS_DIM] = x[:, :MEAS_DIM] + gain * resid
-        x[:, _V] = x[:, _V] + gain_vx * resid[:, _X]
-        var_v = var[:, _V] - gain_vx * xv[:, 0]
-        xv = np.column_stack([xv[:, 0] - gain[:, _X] * xv[:, 0],
-                              xv[:, 1] - gain_vx * var[:, _X]])
-        var[:, :MEAS_DIM] = var[:, :MEAS_DIM] - gain * var[:, :MEAS_DIM]
-        var[:, _V] = var_v
-        self.x[index], self.var[index], self.xv[index] = x, var, xv
+        """Fuse measurements (K, 5) into tracks ``index`` (:meth:`KalmanFilter.update`)."""
+        self.filter.update(self.x, self.var, self.xv, index, meas)

@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
+from i24_msgs_py.errors import ConfigError
 from i24_track.eval_stream import stream_size_table
 from i24_track.metrics.keyed import IdIndex
 from i24_track.metrics.sizes import SIZES, SizeTable, median_size_table
@@ -34,7 +35,7 @@ class SplitRuns:
 
     def __init__(self, chunk: int = SIZE_CHUNK_FRAMES) -> None:
         if chunk < 1:
-            raise ValueError(f"chunk must be >= 1 frame, got {chunk}")
+            raise ConfigError(f"chunk must be >= 1 frame, got {chunk}")
         self.chunk = chunk
         self._index = IdIndex()
         self._last = np.zeros(0, np.int64)       # 1-based index of each id's last frame

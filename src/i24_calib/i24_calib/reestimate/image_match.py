@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from i24_msgs_py.errors import I24Error
+from i24_msgs_py.settings import check_settings, setting
 
 __all__ = ["ImageMatch", "MatchConfig", "MatchRejected", "SiftMatcher", "decompose_similarity"]
 
@@ -30,24 +31,17 @@ class MatchConfig:
         so an instant's result does not depend on what ran before.
     """
 
-    n_features: int = 4000
-    ratio: float = 0.7
-    ransac_px: float = 2.0
-    min_inliers: int = 40
-    max_translation_px: float = 60.0
-    max_rotation_deg: float = 3.0
-    max_scale_change: float = 0.05
+    n_features: int = setting(4000, ge=0)
+    ratio: float = setting(0.7, gt=0, lt=1)
+    ransac_px: float = setting(2.0, gt=0)
+    min_inliers: int = setting(40, ge=4)
+    max_translation_px: float = setting(60.0, gt=0)
+    max_rotation_deg: float = setting(3.0, gt=0)
+    max_scale_change: float = setting(0.05, gt=0)
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("ratio", "ransac_px", "max_translation_px", "max_rotation_deg",
-                     "max_scale_change"):
-            if not getattr(self, name) > 0:
-                raise I24Error(f"match {name}: must be > 0, got {getattr(self, name)}")
-        if self.ratio >= 1:
-            raise I24Error(f"match ratio: must be < 1, got {self.ratio}")
-        if self.min_inliers < 4:
-            raise I24Error(f"match min_inliers: must be >= 4, got {self.min_inliers}")
+        check_settings(self, "match")
 
 
 class MatchRejected(Exception):

@@ -15,6 +15,7 @@ plane points):
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -119,7 +120,7 @@ class TrueCameras:
             with np.load(path, allow_pickle=False) as z:
                 p, fps, start = z["true_p"], float(z["fps"]), int(z["start_ns"])
                 cams = tuple(str(c) for c in z["camera_ids"])
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise I24Error(f"{path}: no true cameras ({exc}); drift against truth needs a "
                            "simulated bag") from None
         stamps = start + np.round(np.arange(p.shape[1]) * 1e9 / fps).astype(np.int64)

@@ -24,7 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from i24_msgs_py.errors import I24Error
+from i24_msgs_py.errors import ConfigError, I24Error
+from i24_msgs_py.settings import check_settings, setting
 
 __all__ = ["LocalFrame", "OnlineSmoother", "SmoothingConfig", "dynamic_series", "kernel_estimate",
            "reject_outliers", "static_estimate"]
@@ -41,21 +42,18 @@ class SmoothingConfig:
         degree: 0 = Gaussian-weighted mean (App. 2.4), 1 = Gaussian-weighted local line.
     """
 
-    max_rel_dev: float = 0.3
-    step_s: float = 10.0
-    window_s: float = 60.0
-    max_window_s: float = 600.0
-    min_support: int = 4
-    degree: int = 1
+    max_rel_dev: float = setting(0.3, gt=0)
+    step_s: float = setting(10.0, gt=0)
+    window_s: float = setting(60.0, gt=0)
+    max_window_s: float = setting(600.0, gt=0)
+    min_support: int = setting(4, ge=1)
+    degree: int = setting(1, ge=0, le=1)
 
     def __post_init__(self) -> None:
-        if self.degree not in (0, 1):
-            raise I24Error(f"smoothing degree: must be 0 or 1, got {self.degree}")
-        for name in ("max_rel_dev", "step_s", "window_s", "max_window_s"):
-            if not getattr(self, name) > 0:
-                raise I24Error(f"smoothing {name}: must be > 0, got {getattr(self, name)}")
-        if self.max_window_s < self.window_s or self.min_support < 1:
-            raise I24Error("smoothing: need max_window_s >= window_s and min_support >= 1")
+        check_settings(self, "smoothing")
+        if self.max_window_s < self.window_s:
+            raise ConfigError(f"smoothing.max_window_s: must be >= window_s ({self.window_s}), "
+                              f"got {self.max_window_s}")
 
 
 _FLOOR = 0.05

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from i24_msgs_py.errors import ConfigError
+
 if TYPE_CHECKING:
     from rclpy.executors import Executor
 
@@ -36,4 +38,4 @@ def make_executor(name: str, **kwargs: Any) -> Executor:
         return SingleThreadedExecutor(**kwargs)
     if name == "multi":
         return MultiThreadedExecutor(**kwargs)
-    raise ValueError(f"unknown executor {name!r}; known: {', '.join(EXECUTORS)}")
+    raise ConfigError(f"unknown executor {name!r}; known: {', '.join(EXECUTORS)}")

@@ -16,6 +16,8 @@ from typing import Any
 
 from rclpy.node import Node
 
+from i24_msgs_py.errors import ConfigError
+
 __all__ = ["RawInbox"]
 
 
@@ -32,8 +34,8 @@ class RawInbox:
                  on_batch: Callable[[list[tuple[int, bytes]]], None], period_s: float,
                  max_messages: int) -> None:
         if period_s <= 0 or max_messages < 1:
-            raise ValueError(f"RawInbox: period_s ({period_s}) must be > 0 and max_messages "
-                             f"({max_messages}) >= 1")
+            raise ConfigError(f"RawInbox: period_s ({period_s}) must be > 0 and max_messages "
+                              f"({max_messages}) >= 1")
         self.on_batch = on_batch
         self.max_messages = int(max_messages)
         self.pending: list[tuple[int, bytes]] = []

@@ -1,6 +1,7 @@
 # Oracle: truth identities on the same detections, through the same Kalman filter;
 # Table 3: phi_min 0.1.  No tentative phase and no duplicate removal (truth ids are unique).
 name: oracle
+association: oracle   # the cascade policy: boxes take the identity of the truth they overlap
 min_confidence: 0.01
 min_iou: 0.1
 nms_iou: 0.1

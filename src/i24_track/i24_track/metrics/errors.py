@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from i24_msgs_py.errors import ConfigError
 from i24_track.assignment import sparse_assignment
 from i24_track.metrics.roadway import FIELDS, RoadwayChunk
 
@@ -47,7 +48,7 @@ class ErrorAccumulator:
         """One chunk, built with every tracker state (``clip_tracker=False``) and the fields
         :data:`ERROR_FIELDS`."""
         if chunk.tracker_clipped:
-            raise ValueError("trajectory errors take every tracker state: clip_tracker=False")
+            raise ConfigError("trajectory errors take every tracker state: clip_tracker=False")
         if self._t0 is None and len(chunk.stamps_ns):
             self._t0 = int(chunk.stamps_ns[0])
         gt, tr = chunk.gt, chunk.tracker

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from i24_msgs_py.errors import ConfigError
+
 __all__ = ["DIRECT_IDS", "PAIR_SHIFT", "IdIndex", "KeyedSums", "pair_key", "split_pair_key"]
 
 #: Pair keys are ``gt << PAIR_SHIFT | tracker`` of dense ids (each < 2**31).
@@ -106,7 +108,7 @@ class KeyedSums:
 
     def __init__(self, width: int) -> None:
         if width < 1:
-            raise ValueError(f"width must be >= 1, got {width}")
+            raise ConfigError(f"width must be >= 1, got {width}")
         self._width = width
         self._keys = [np.zeros(0, np.int64)]
         self._values = [np.zeros((0, width))]

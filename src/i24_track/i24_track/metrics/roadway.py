@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
+from i24_msgs_py.errors import ConfigError
 from i24_track.iou import intervals, pair_iou
 from i24_track.metrics.sizes import SIZES, SizeTable
 from i24_track.metrics.step_batch import DEFAULT_STEPS_PER_BATCH, StepBatch
@@ -111,7 +112,7 @@ def frame_batches(pairs: Iterable[FramePair], steps_per_batch: int = DEFAULT_STE
                   ) -> Iterator[list[FramePair]]:
     """Frame pairs in lists of ``steps_per_batch`` (the last one shorter)."""
     if steps_per_batch < 1:
-        raise ValueError(f"steps_per_batch must be >= 1, got {steps_per_batch}")
+        raise ConfigError(f"steps_per_batch must be >= 1, got {steps_per_batch}")
     buf: list[FramePair] = []
     for pair in pairs:
         buf.append(pair)

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from i24_msgs_py.errors import FieldError
+
 __all__ = ["EvalSequence", "Pairs"]
 
 #: One timestep's non-zero similarities: (rows into gt_ids, cols into tracker_ids, values).
@@ -53,7 +55,7 @@ class EvalSequence:
                 twice in one timestep.
         """
         if not len(gt_ids) == len(tracker_ids) == len(pairs):
-            raise ValueError("gt_ids, tracker_ids and similarity need one entry per timestep")
+            raise FieldError("gt_ids, tracker_ids and similarity", "need one entry per timestep")
         none = [np.zeros(0, np.int64)]
         gt_all = np.unique(np.concatenate([np.asarray(g, np.int64) for g in gt_ids] or none))
         tr_all = np.unique(np.concatenate([np.asarray(t, np.int64) for t in tracker_ids]
@@ -63,10 +65,10 @@ class EvalSequence:
             g, h = np.asarray(g, np.int64), np.asarray(h, np.int64)
             for name, ids in (("truth", g), ("tracker", h)):
                 if len(np.unique(ids)) != len(ids):
-                    raise ValueError(f"timestep {t}: duplicate {name} ids")
+                    raise FieldError(f"timestep {t}", f"duplicate {name} ids")
             r, c, v = np.asarray(r, np.int64), np.asarray(c, np.int64), np.asarray(v, float)
             if len(r) and (r.max() >= len(g) or c.max() >= len(h)):
-                raise ValueError(f"timestep {t}: a similarity pair indexes outside the ids")
+                raise FieldError(f"timestep {t}", "a similarity pair indexes outside the ids")
             keep = v > 0
             gts.append(np.searchsorted(gt_all, g))
             trs.append(np.searchsorted(tr_all, h))

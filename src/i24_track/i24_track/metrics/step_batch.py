@@ -9,6 +9,7 @@ from functools import cached_property
 
 import numpy as np
 
+from i24_msgs_py.errors import ConfigError
 from i24_track.metrics.sequence import EvalSequence, Pairs
 
 __all__ = ["DEFAULT_STEPS_PER_BATCH", "DenseBatch", "StepBatch", "sequence_batches"]
@@ -199,7 +200,7 @@ def sequence_batches(seq: EvalSequence, steps_per_batch: int = DEFAULT_STEPS_PER
                      ) -> Iterator[StepBatch]:
     """An in-memory sequence as batches of ``steps_per_batch`` steps (for peers and tests)."""
     if steps_per_batch < 1:
-        raise ValueError(f"steps_per_batch must be >= 1, got {steps_per_batch}")
+        raise ConfigError(f"steps_per_batch must be >= 1, got {steps_per_batch}")
     for k in range(0, seq.num_timesteps, steps_per_batch):
         part = slice(k, k + steps_per_batch)
         yield StepBatch.from_steps(seq.gt_ids[part], seq.tracker_ids[part], seq.pairs[part])

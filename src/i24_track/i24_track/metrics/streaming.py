@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from i24_msgs_py.errors import FieldError
 from i24_track.assignment import max_weight_assignment, sparse_assignment
 from i24_track.metrics.clear import ClearResult
 from i24_track.metrics.clear_stream import ClearAccumulator
@@ -172,8 +173,8 @@ class _Sequence:
                     key = np.sort(key)
                     twice = key[np.flatnonzero(key[1:] == key[:-1])]
                 if len(twice):
-                    raise ValueError(f"timestep {self.steps + int(twice[0] % k)}: duplicate "
-                                     f"{name} ids")
+                    raise FieldError(f"timestep {self.steps + int(twice[0] % k)}",
+                                     f"duplicate {name} ids")
         return d
 
     def first_pass(self, b: StepBatch) -> _Contested:

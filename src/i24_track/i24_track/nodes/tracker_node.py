@@ -8,10 +8,15 @@ later than that are dropped and counted), steps the chosen tracker once per stam
 cameras' boxes, and publishes ``/i24/tracks`` and ``/i24/tracks/markers``
 (visualization_msgs/MarkerArray, one cube per track, for RViz and Foxglove).  When no box
 has arrived for a window's worth of wall time, what is pending is released.
+
+Parameters (:mod:`i24_track.tracker_params`, defaults and schema in ``config/`` and
+``schema/``): the node's own, and every field of the tracker's config as ``config.<field>``
+(``config.max_age_s:=3.0``), defaulting to the ``tracker`` preset's values.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from collections.abc import Sequence
@@ -25,7 +30,8 @@ from i24_msgs_py.cdr import decode_roadway_boxes, encode_tracks
 from i24_msgs_py.errors import FieldError
 from i24_msgs_py.markers import encode_track_markers
 from i24_msgs_py.nodes.inbox import RawInbox
-from i24_msgs_py.nodes.node_tools import Diagnostics, declare, run_node
+from i24_msgs_py.nodes.node_tools import Diagnostics, run_node
+from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import (
     ROADWAY_BOXES_TOPIC,
     TRACK_MARKERS_TOPIC,
@@ -35,42 +41,33 @@ from i24_msgs_py.topics import (
 )
 from i24_track.reorder import ReorderBuffer
 from i24_track.step import Step
-from i24_track.trackers import TRACKER_NAMES, make_tracker
+from i24_track.tracker_params import CONFIG_PREFIX, NODE_NAME, TrackerNodeSettings
+from i24_track.trackers import TrackerConfig, make_tracker, tracker_config
 
 __all__ = ["TrackerNode", "main"]
 
-STREAMING_TRACKERS = tuple(n for n in TRACKER_NAMES if n != "oracle")
-
 
 class TrackerNode(Node):
-    def __init__(self, name: str = "tracker", **kwargs: Any) -> None:
+    def __init__(self, name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
-        tracker = declare(self, "tracker", "bytetrack_l2", "tracker to run",
-                          choices=STREAMING_TRACKERS)
-        window = declare(self, "latency_window_s", 0.5, "longest wait for a late camera (s)",
-                         (0.0, 10.0))
-        self.markers_every = declare(self, "markers_every", 5, "publish markers every n-th "
-                                     "step (0 = never)", (0, 1000))
-        keep = declare(self, "keep_trajectories", False, "also keep every track's states in "
-                       "memory (grows with the run; the published tracks need none of it)")
-        self.tracker = make_tracker(tracker, record=keep)
-        expected = declare(self, "expected_cameras", 0, "messages per stamp to wait for "
-                           "(0 = learn from the stream)", (0, 10_000))
-        step_s = declare(self, "step_s", 0.0, "tracker step: 0 = one step per stamp "
-                         "(synchronized cameras), else the boxes of each interval, each box "
-                         "compared at its own stamp", (0.0, 1.0))
-        self.buffer = ReorderBuffer(int(window * 1e9), expected, int(round(step_s * 1e9)))
+        node = declare_settings(self, TrackerNodeSettings)
+        config = declare_settings(self, TrackerConfig, tracker_config(node.tracker),
+                                  prefix=CONFIG_PREFIX, skip=("name",))
+        self.settings = node
+        self.markers_every = node.markers_every
+        fields = {k: v for k, v in dataclasses.asdict(config).items() if k != "name"}
+        self.tracker = make_tracker(node.tracker, record=node.keep_trajectories, **fields)
+        window = node.latency_window_s
+        self.buffer = ReorderBuffer(int(window * 1e9), node.expected_cameras,
+                                    int(round(node.step_s * 1e9)))
         self.window_s = window
         self.last_arrival = time.monotonic()
         self.diag = Diagnostics(self)
         self.pub = self.create_publisher(Tracks, TRACKS_TOPIC, qos_profile(QosKind.STREAM))
         self.markers = self.create_publisher(MarkerArray, TRACK_MARKERS_TOPIC, 10)
-        period = declare(self, "batch_period_s", 0.02, "longest wait of a message for its "
-                         "batch (s)", (0.001, 1.0))
-        most = declare(self, "batch_max_messages", 1000, "a batch this large is taken at "
-                       "once", (1, 100_000))
         self.inbox = RawInbox(self, RoadwayBoxes, [ROADWAY_BOXES_TOPIC],
-                              qos_profile(QosKind.FAN_IN), self.on_batch, period, most)
+                              qos_profile(QosKind.FAN_IN), self.on_batch,
+                              node.batch_period_s, node.batch_max_messages)
         self.create_timer(0.05, self.on_idle)
 
     def on_batch(self, batch: list[tuple[int, bytes]]) -> None:

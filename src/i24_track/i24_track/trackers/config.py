@@ -1,5 +1,7 @@
 """Tracker configuration: one validated dataclass for every tracker of the benchmark, with
-per-tracker defaults in ``config/trackers/<name>.yaml`` (the seed's Table 3)."""
+per-tracker defaults in ``config/trackers/<name>.yaml`` (the seed's Table 3).  A preset names
+its association policies (``association``, ``metric``, ``solver``), looked up in the
+registries of :mod:`~i24_track.trackers.policies`."""
 
 from __future__ import annotations
 
@@ -8,14 +10,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from i24_msgs_py.errors import I24Error
+from i24_msgs_py.errors import ConfigError
+from i24_msgs_py.settings import bind, check_settings, load_settings, setting
+from i24_track.trackers.policies import CASCADES, COSTS, SOLVERS
 
 __all__ = ["TrackerConfig", "load_tracker_config"]
 
-_CHOICES = {"association": ("byte", "single"), "metric": ("l2", "iou"),
-            "solver": ("hungarian", "greedy"), "motion": ("kalman", "none")}
+_MOTIONS = ("kalman", "none")
 
 
 @dataclass(frozen=True)
@@ -24,11 +25,15 @@ class TrackerConfig:
 
     Attributes:
         name: registry name.
-        association: ``byte`` (three stages over high / low boxes, and the overlap stage) or
-            ``single`` (one stage over every box above ``min_confidence``).
-        metric: ``l2`` (footprint-centre distance, gate ``max_distance_ft``) or ``iou``
-            (bird's-eye IoU, gate ``min_iou``).
-        solver: ``hungarian`` or ``greedy``.
+        association: the cascade policy (:data:`~i24_track.trackers.policies.CASCADES`):
+            ``byte`` (three stages over high / low boxes, and the overlap stage),
+            ``single`` (one stage over every box above ``min_confidence``) or ``oracle``
+            (truth identities; needs the truth).
+        metric: the cost policy (:data:`~i24_track.trackers.policies.COSTS`): ``l2``
+            (footprint-centre distance, gate ``max_distance_ft``) or ``iou`` (bird's-eye
+            IoU, gate ``min_iou``).
+        solver: the solver policy (:data:`~i24_track.trackers.policies.SOLVERS`):
+            ``hungarian`` or ``greedy``.
         motion: ``kalman`` (predict to each stamp) or ``none`` (the last box stands).
         min_confidence: boxes below are dropped (sigma_high).
         high: the byte stages' split (tau_high); births need ``high + birth_margin``.
@@ -49,68 +54,46 @@ class TrackerConfig:
     """
 
     name: str = "bytetrack_l2"
-    association: str = "byte"
-    metric: str = "l2"
-    solver: str = "hungarian"
-    motion: str = "kalman"
-    min_confidence: float = 0.01
-    high: float = 0.4
-    low: float = 0.1
-    birth_margin: float = 0.1
-    max_distance_ft: float = 10.0
-    min_iou: float = 0.1
-    nms_iou: float = 0.1
-    max_age_s: float = 2.0
-    min_hits: int = 2
-    min_length: int = 10
-    speed_prior_radius_ft: float = 300.0
-    duplicate_iou: float = 0.1
-    birth_nms_iou: float = 0.1
-    overlap_match: bool = True
+    association: str = setting("byte", doc="cascade policy (trackers.policies.CASCADES)")
+    metric: str = setting("l2", doc="cost policy (trackers.policies.COSTS)")
+    solver: str = setting("hungarian", doc="solver policy (trackers.policies.SOLVERS)")
+    motion: str = setting("kalman", choices=_MOTIONS, doc="kalman: predict to each stamp; "
+                          "none: the last box stands")
+    min_confidence: float = setting(0.01, ge=0, le=1, doc="boxes below are dropped")
+    high: float = setting(0.4, ge=0, le=1, doc="the byte stages' split (tau_high)")
+    low: float = setting(0.1, ge=0, le=1, doc="byte: the second stage's lower score")
+    birth_margin: float = setting(0.1, ge=0, le=1, doc="births need high + birth_margin")
+    max_distance_ft: float = setting(10.0, gt=0, doc="l2 gate (ft)")
+    min_iou: float = setting(0.1, ge=0, le=1, doc="iou gate")
+    nms_iou: float = setting(0.1, ge=0, le=1, doc="state-space NMS of the cameras' boxes")
+    max_age_s: float = setting(2.0, gt=0, doc="t_max: seconds unmatched before a track ends")
+    min_hits: int = setting(2, ge=1, doc="matches before a track is confirmed")
+    min_length: int = setting(10, ge=1, doc="states a reported trajectory needs")
+    speed_prior_radius_ft: float = setting(300.0, ge=0, doc="a new track's speed prior: the "
+                                           "tracks of its lane within this (ft; 0: fitted)")
+    duplicate_iou: float = setting(0.1, ge=0, le=1, doc="duplicate track removal (1: off)")
+    birth_nms_iou: float = setting(0.1, ge=0, le=1, doc="a box overlapping a confirmed "
+                                   "track more starts no track")
+    overlap_match: bool = setting(True, doc="byte: last stage by overlap")
 
     def __post_init__(self) -> None:
-        for key, options in _CHOICES.items():
-            if getattr(self, key) not in options:
-                raise I24Error(f"tracker {self.name}: {key} must be one of "
-                               f"{', '.join(options)}, got {getattr(self, key)!r}")
-        for key in ("min_confidence", "high", "low", "min_iou", "nms_iou", "birth_margin",
-                    "duplicate_iou", "birth_nms_iou"):
-            if not 0.0 <= getattr(self, key) <= 1.0:
-                raise I24Error(f"tracker {self.name}: {key} must be in [0, 1], got "
-                               f"{getattr(self, key)}")
-        if self.association == "byte" and not self.low < self.high:
-            raise I24Error(f"tracker {self.name}: low must be below high (the second stage "
-                           f"takes low < score < high), got low {self.low}, high {self.high}")
+        where = f"tracker {self.name}: "
+        cascade = CASCADES.get(self.association, where)
+        COSTS.get(self.metric, where)
+        SOLVERS.get(self.solver, where)
         if not isinstance(self.overlap_match, bool):
-            raise I24Error(f"tracker {self.name}: overlap_match must be true or false, got "
-                           f"{self.overlap_match!r}")
-        if self.speed_prior_radius_ft < 0:
-            raise I24Error(f"tracker {self.name}: speed_prior_radius_ft must be >= 0")
-        for key in ("max_distance_ft", "max_age_s"):
-            if not getattr(self, key) > 0:
-                raise I24Error(f"tracker {self.name}: {key} must be > 0")
-        if self.min_hits < 1 or self.min_length < 1:
-            raise I24Error(f"tracker {self.name}: min_hits and min_length must be >= 1")
+            raise ConfigError(f"tracker {self.name}: overlap_match must be true or false, got "
+                              f"{self.overlap_match!r}")
+        check_settings(self, f"tracker {self.name}")
+        cascade.check(self)
 
     def replace(self, **changes: Any) -> TrackerConfig:
-        """A copy with ``changes`` (validated; unknown keys are an error naming them)."""
-        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            raise I24Error(f"tracker {self.name}: unknown parameter(s) "
-                           f"{', '.join(sorted(unknown))}")
-        return dataclasses.replace(self, **changes)
+        """A copy with ``changes``, typed and checked as a YAML file's (unknown keys and
+        wrong types are an error naming them)."""
+        return bind(TrackerConfig, {**dataclasses.asdict(self), **changes},
+                    f"tracker {changes.get('name', self.name)}")
 
 
 def load_tracker_config(path: str | Path) -> TrackerConfig:
     """Read a tracker YAML file (keys: the fields of :class:`TrackerConfig`)."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except FileNotFoundError:
-        raise I24Error(f"{path}: no such tracker config") from None
-    except yaml.YAMLError as exc:
-        raise I24Error(f"{path}: not valid YAML ({exc})") from None
-    try:
-        return TrackerConfig().replace(**data)
-    except (I24Error, TypeError) as exc:
-        raise I24Error(f"{path}: {exc}") from None
+    return load_settings(TrackerConfig, path, what="tracker config")

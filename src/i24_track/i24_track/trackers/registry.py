@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +12,7 @@ from i24_msgs_py.errors import I24Error
 from i24_track.kalman import KalmanParams
 from i24_track.trackers.config import TrackerConfig, load_tracker_config
 from i24_track.trackers.kalman_tracker import KalmanTracker
-from i24_track.trackers.oracle import OracleTracker
+from i24_track.trackers.policies import CASCADES
 
 __all__ = ["TRACKER_NAMES", "config_dir", "make_tracker", "tracker_config"]
 
@@ -36,12 +36,16 @@ def tracker_config(name: str, **overrides: Any) -> TrackerConfig:
 
 def make_tracker(name: str, *, truth: Iterable[TracksArray] | None = None,
                  ids: Iterator[int] | None = None, kalman: KalmanParams | None = None,
-                 record: bool = True, **overrides: Any) -> KalmanTracker | OracleTracker:
-    """Build a tracker by name (``oracle`` needs ``truth``: TracksArray per stamp);
-    ``record``: keep the trajectories for :meth:`KalmanTracker.finish`."""
+                 record: bool = True,
+                 class_sizes: Mapping[int, Sequence[float]] | None = None,
+                 **overrides: Any) -> KalmanTracker:
+    """Build a tracker by name (a cascade that needs ``truth``, TracksArray per stamp: the
+    ``oracle``); ``record``: keep the trajectories for :meth:`KalmanTracker.finish`;
+    ``class_sizes``: class id -> mean (l, w, h) ft size priors (e.g. a calibration's
+    ``class_sizes``) over ``kalman``'s (default: :data:`~i24_msgs_py.classes.MEAN_SIZE_FT`);
+    ``overrides``: config fields (policy names among them)."""
     config = tracker_config(name, **overrides)
-    if name == "oracle":
-        if truth is None:
-            raise I24Error("the oracle tracker needs the truth tracks")
-        return OracleTracker(truth, config, kalman, record)
-    return KalmanTracker(config, kalman, ids, record)
+    kalman = (kalman or KalmanParams()).with_class_sizes(class_sizes)
+    if CASCADES.get(config.association).reuses_ids and truth is None:
+        raise I24Error(f"tracker {name}: the oracle tracker needs the truth tracks")
+    return KalmanTracker(config, kalman, ids, record, truth=truth)
