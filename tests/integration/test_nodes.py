@@ -172,3 +172,91 @@ def test_projector_takes_multi_camera_batches_as_their_frames(
         assert node.diag.counts["multi_messages_in"] == 1
     finally:
         node.destroy_node()
+
+
+@pytest.mark.parametrize(("node", "param", "value"), [
+    ("i24_track.nodes.roadway_projector:RoadwayProjector", "batch_max_messages", 0),
+    ("i24_calib.nodes.homography_estimator:HomographyEstimator", "window_s", 0.1),
+    ("i24_i24v.nodes.video_source:VideoSource", "wait_for_subscribers_s", 4000.0),
+])
+def test_nodes_refuse_out_of_range_parameters_by_name(ros: None, node: str, param: str,
+                                                      value: object) -> None:
+    import importlib
+
+    from i24_msgs_py.nodes.node_tools import ParameterError
+
+    module, name = node.split(":")
+    cls = getattr(importlib.import_module(module), name)
+    with pytest.raises(ParameterError, match=f"parameter '{param}' is invalid"):
+        cls(f"{name.lower()}_range", parameter_overrides=[Parameter(param, value=value)])
+
+
+@pytest.mark.parametrize(("module", "settings"), [
+    ("i24_track.projector_params", ("ProjectorSettings",)),
+    ("i24_calib.server_params", ("ServerSettings",)),
+    ("i24_calib.estimator_params", ("EstimatorSettings",)),
+    ("i24_detect.detector_params", ("DetectorSettings", "ModelSettings")),
+    ("i24_i24v.video_source_params", ("VideoSourceSettings",)),
+])
+def test_parameter_files_load_into_ros_as_the_defaults(ros_domain: int, module: str,
+                                                       settings: tuple[str, ...]) -> None:
+    """Each written ``config/<node>.param.yaml`` read by ROS, declared with
+    ``declare_settings``: the defaults (an empty string list included, declared ``[""]``)."""
+    import importlib
+
+    from rcl_interfaces.msg import ParameterType
+    from rclpy.context import Context
+    from rclpy.node import Node
+
+    from i24_msgs_py.nodes.settings_params import declare_settings
+
+    mod = importlib.import_module(module)
+    package = module.split(".")[0]
+    path = Path(__file__).resolve().parents[2] / "src" / package / "config" / \
+        f"{mod.NODE_NAME}.param.yaml"
+    context = Context()
+    rclpy.init(args=["--ros-args", "--params-file", str(path)], context=context)
+    try:
+        node = Node(mod.NODE_NAME, context=context)
+        for name in settings:
+            cls = getattr(mod, name)
+            assert declare_settings(node, cls) == cls()
+        for key in ("cameras", "series", "multi_camera_topics"):
+            if node.has_parameter(key):
+                assert node.describe_parameter(key).type == ParameterType.PARAMETER_STRING_ARRAY
+                assert node.get_parameter(key).value == [""]
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_string_tuple_fields_are_string_array_parameters(ros: None) -> None:
+    from rclpy.node import Node
+
+    from i24_msgs_py.nodes.settings_params import declare_settings
+    from i24_track.projector_params import ProjectorSettings
+
+    node = Node("string_tuples", parameter_overrides=[
+        Parameter("cameras", value=["P01C01", "", "P01C02"])])
+    try:
+        got = declare_settings(node, ProjectorSettings)
+        assert got.cameras == ("P01C01", "P01C02") and got.multi_camera_topics == ()
+        assert node.describe_parameter("cameras").description == "camera ids to subscribe"
+    finally:
+        node.destroy_node()
+
+
+def test_homography_server_serves_the_reference_without_series(
+        ros: None, tmp_path: Path, circle_calibration: Calibration) -> None:
+    from i24_calib.nodes.homography_server import HomographyServer
+    from i24_msgs.srv import GetHomography
+
+    circle_calibration.save(tmp_path / "cal")
+    node = HomographyServer("server_test", parameter_overrides=[
+        Parameter("calibration", value=str(tmp_path / "cal"))])
+    try:
+        assert node.settings.series == ()
+        request = GetHomography.Request(camera_id="P01C01", direction=1)
+        assert node.on_request(request, GetHomography.Response()).found
+    finally:
+        node.destroy_node()

@@ -5,7 +5,8 @@ Loads the reference calibration (a calibration folder) and any homography series
 ``/i24/get_homography`` with the fallback order dynamic -> online -> static -> sift ->
 reference, and publishes every record latched (transient local) on ``/i24/homography``.
 Records other nodes publish there (``i24-homography-estimator``'s ``ONLINE`` updates) join
-the store, so the service answers with them too.
+the store, so the service answers with them too.  Parameters: :mod:`i24_calib.server_params`
+(defaults and schema in ``config/`` and ``schema/``).
 """
 
 from __future__ import annotations
@@ -18,25 +19,27 @@ from rclpy.node import Node
 
 from i24_calib.calibration import Calibration
 from i24_calib.homography_store import HomographyStore
+from i24_calib.server_params import NODE_NAME, ServerSettings
 from i24_msgs.msg import Homography
 from i24_msgs.srv import GetHomography
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.convert import from_msg, stamp_to_ns, to_msg
-from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
+from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, run_node
+from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import GET_HOMOGRAPHY_SERVICE, HOMOGRAPHY_TOPIC, QosKind, qos_profile
 
 __all__ = ["HomographyServer", "main"]
 
 
 class HomographyServer(Node):
-    def __init__(self, name: str = "homography_server", **kwargs: Any) -> None:
+    def __init__(self, name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
-        folder = declare(self, "calibration", "", "reference calibration folder")
-        series = declare(self, "series", [""], "bags of Homography series (dynamic, static)")
+        self.settings = declare_settings(self, ServerSettings)
+        folder = self.settings.calibration
         if not folder:
             raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
         self.store = HomographyStore.with_reference(Calibration.load(folder))
-        for bag in (b for b in series if b):
+        for bag in self.settings.series:
             self.store.add(r for _, r in BagReader(bag).arrays([HOMOGRAPHY_TOPIC]))
         self.diag = Diagnostics(self)
         self.pub = self.create_publisher(Homography, HOMOGRAPHY_TOPIC,

@@ -7,7 +7,8 @@ RetinaNet (``checkpoint``, default: the model shipped in ``i24_detect/models``) 
 CUDA: it keeps the camera's rolling average, batches ``batch`` frames, drops boxes whose
 bottom centre falls outside ``mask`` (a PNG, white = keep) and publishes ``ImageBoxes`` with
 each frame's stamp.  A frame that does not decode, or whose size changed, is skipped and
-counted.
+counted.  Parameters: :mod:`i24_detect.detector_params` (the model's declared in model mode
+only; defaults and schema in ``config/`` and ``schema/``).
 """
 
 from __future__ import annotations
@@ -19,30 +20,27 @@ from typing import Any
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage
 
-from i24_detect.inference import DEFAULT_SCORE
-from i24_detect.model_runner import DEFAULT_CHECKPOINT, ModelRunner, torch_threads
+from i24_detect.detector_params import MODES, NODE_NAME, DetectorSettings, ModelSettings
+from i24_detect.model_runner import ModelRunner, torch_threads
 from i24_detect.replay import DetectionSet
 from i24_msgs.msg import ImageBoxes
 from i24_msgs_py.arrays import ImageBoxesArray
 from i24_msgs_py.convert import stamp_to_ns, to_msg
 from i24_msgs_py.errors import I24Error
-from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
+from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, run_node
+from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import QosKind, boxes_topic, image_topic, qos_profile
 
-__all__ = ["DetectorNode", "main"]
-
-MODES = ("replay", "model")
+__all__ = ["MODES", "DetectorNode", "main"]
 
 
 class DetectorNode(Node):
-    def __init__(self, name: str = "detector", **kwargs: Any) -> None:
+    def __init__(self, name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
-        self.camera_id = declare(self, "camera_id", "", "camera to detect in, e.g. P01C01")
-        mode = declare(self, "mode", "replay", "replay a detection set or run the model",
-                       choices=MODES)
-        source = declare(self, "detections_bag", "", "replay: bag holding the detections")
-        topic = declare(self, "detections_topic", "", "replay: topic in that bag "
-                        "(default /i24/<cam>/boxes_image)")
+        self.settings = declare_settings(self, DetectorSettings)
+        self.camera_id = self.settings.camera_id
+        mode, source = self.settings.mode, self.settings.detections_bag
+        topic = self.settings.detections_topic
         if not self.camera_id:
             raise ParameterError(f"node {self.get_name()}: parameter 'camera_id' is required")
         self.diag = Diagnostics(self)
@@ -61,16 +59,12 @@ class DetectorNode(Node):
                                f"detections for {self.camera_id}")
 
     def _init_model(self) -> None:
-        checkpoint = declare(self, "checkpoint", str(DEFAULT_CHECKPOINT), "model: checkpoint")
-        device = declare(self, "device", "cpu", "model: torch device (cpu, cuda, cuda:1)")
-        score = declare(self, "score_threshold", DEFAULT_SCORE, "model: least confidence",
-                        (0.0, 1.0))
-        batch = declare(self, "batch", 1, "model: frames per forward pass", (1, 64))
-        mask = declare(self, "mask", "", "model: PNG mask, white = keep (optional)")
-        threads = declare(self, "threads", 1, "model: torch CPU threads", (1, 64))
-        torch_threads(threads)
+        m = self.model_settings = declare_settings(self, ModelSettings)
+        checkpoint, device = m.checkpoint, m.device
+        torch_threads(m.threads)
         try:
-            self.runner = ModelRunner(checkpoint, device, score, batch, mask or None)
+            self.runner = ModelRunner(checkpoint, device, m.score_threshold, m.batch,
+                                      m.mask or None)
         except I24Error as exc:
             raise ParameterError(f"node {self.get_name()}: {exc}") from None
         self.create_subscription(CompressedImage, image_topic(self.camera_id),

@@ -9,7 +9,8 @@ as possible), so the graph runs on the release's video as it does on a bag
 (``i24-play --video DIR`` does the same from the command line).  The node exits by itself
 when every file is done, once reliable subscribers have acknowledged every frame.
 
-Parameters: ``video_dir`` (required), ``cameras`` (empty = every file's camera), ``rate``,
+Parameters (:mod:`i24_i24v.video_source_params`, defaults and schema in ``config/`` and
+``schema/``): ``video_dir`` (required), ``cameras`` (empty = every file's camera), ``rate``,
 ``jpeg_quality``, ``wait_for_subscribers_s`` (before the first frame, wait until every
 camera's topic has a subscriber), ``best_effort``.  The images are published reliable
 (QoS ``stream``) by default, as ``i24-play`` does, because the detector and the homography
@@ -31,15 +32,16 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage
 
-from i24_i24v.video import DEFAULT_JPEG_QUALITY, VideoError
+from i24_i24v.video import VideoError
+from i24_i24v.video_source_params import NODE_NAME, PROG, VideoSourceSettings
 from i24_msgs_py.cli import EXIT_USER_ERROR
-from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
+from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, run_node
 from i24_msgs_py.nodes.play import VideoFolder
+from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import QosKind, qos_profile
 
 __all__ = ["VideoSource", "main"]
 
-PROG = "i24-video-source"
 _TICK_S = 0.005     # timer period: a frame goes out at most this late (plus decoding)
 _BUDGET_S = 0.1     # longest a tick publishes before it lets the executor run
 _LATE_S = 0.1       # a frame published this much after its time counts as late
@@ -49,24 +51,14 @@ _ACK_TIMEOUT_S = 10.0
 class VideoSource(Node):
     """Publishes a release ``video/`` folder's frames with their container timing."""
 
-    def __init__(self, name: str = "video_source", **kwargs: Any) -> None:
+    def __init__(self, name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
-        video_dir = declare(self, "video_dir", "", "the release's video/ folder "
-                            "(PXXCXX_<offset ns>.mkv files)")
-        cameras = declare(self, "cameras", [""], "camera ids to play (default: every file's)")
-        self.rate = declare(self, "rate", 1.0, "playback speed: 1 = the container's timing, "
-                            "0 = as fast as possible", (0.0, 1000.0))
-        quality = declare(self, "jpeg_quality", DEFAULT_JPEG_QUALITY, "JPEG quality of the "
-                          "published images", (1, 100))
-        self.wait_s = declare(self, "wait_for_subscribers_s", 0.0, "before the first frame, "
-                              "wait up to this long (s) until every topic has a subscriber",
-                              (0.0, 3600.0))
-        best_effort = declare(self, "best_effort", False, "publish best effort (QoS sensor: "
-                              "reliable subscribers receive nothing); default reliable")
+        self.settings = s = declare_settings(self, VideoSourceSettings)
+        video_dir, self.rate, self.wait_s = s.video_dir, s.rate, s.wait_for_subscribers_s
         if not video_dir:
             raise ParameterError(f"node {self.get_name()}: parameter 'video_dir' is required")
-        folder = VideoFolder(video_dir, [c for c in cameras if c] or None, quality)
-        qos = qos_profile(QosKind.SENSOR if best_effort else QosKind.STREAM)
+        folder = VideoFolder(video_dir, list(s.cameras) or None, s.jpeg_quality)
+        qos = qos_profile(QosKind.SENSOR if s.best_effort else QosKind.STREAM)
         self.pubs = {topic: self.create_publisher(CompressedImage, topic, qos)
                      for topic in folder.topics()}
         self.diag = Diagnostics(self)

@@ -12,6 +12,9 @@ has its frames dropped and counted; the others are unaffected.  ``multi_camera_t
 adds ``ImageBoxesBatch`` topics (several cameras' frames a message, from a multi-camera
 detector process), handled the same way.
 
+Parameters: :mod:`i24_track.projector_params` (defaults and schema in ``config/`` and
+``schema/``).
+
 Loops per message (not per box), bounded by the batch: decoding each message's header into
 array views, the homography lookup (a cached dict hit), encoding and publishing each frame.
 """
@@ -36,7 +39,8 @@ from i24_msgs_py.cdr import (
 from i24_msgs_py.convert import from_msg
 from i24_msgs_py.errors import FieldError
 from i24_msgs_py.nodes.inbox import RawInbox
-from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, declare, run_node
+from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, run_node
+from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import (
     HOMOGRAPHY_TOPIC,
     ROADWAY_BOXES_TOPIC,
@@ -45,6 +49,7 @@ from i24_msgs_py.topics import (
     qos_profile,
 )
 from i24_track.projection import ProjectionStats, TimedCalibration, project_frames_corners
+from i24_track.projector_params import NODE_NAME, ProjectorSettings
 
 __all__ = ["RoadwayProjector", "main"]
 
@@ -52,22 +57,15 @@ _COLUMNS = ("x", "y", "length", "width", "height")
 
 
 class RoadwayProjector(Node):
-    def __init__(self, name: str = "roadway_projector", **kwargs: Any) -> None:
+    def __init__(self, name: str = NODE_NAME, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
-        folder = declare(self, "calibration", "", "calibration folder (roadway system, "
-                         "fields of view)")
-        cameras = declare(self, "cameras", [""], "camera ids to subscribe")
-        period = declare(self, "batch_period_s", 0.02, "longest wait of a message for its "
-                         "batch (s)", (0.001, 1.0))
-        most = declare(self, "batch_max_messages", 1000, "a batch this large is projected "
-                       "at once", (1, 100_000))
-        multi = declare(self, "multi_camera_topics", [""], "ImageBoxesBatch topics of "
-                        "multi-camera detector processes, beside the per-camera topics")
+        self.settings = s = declare_settings(self, ProjectorSettings)
+        folder, period, most = s.calibration, s.batch_period_s, s.batch_max_messages
         if not folder:
             raise ParameterError(f"node {self.get_name()}: parameter 'calibration' is required")
         self.base = Calibration.load(folder)
         self.base.roadway.prepare()   # the first messages should not wait for lookup tables
-        self.cameras = [c for c in cameras if c] or self.base.camera_ids
+        self.cameras = list(s.cameras) or self.base.camera_ids
         unknown = sorted(set(self.cameras) - set(self.base.camera_ids))
         if unknown:
             raise ParameterError(f"node {self.get_name()}: cameras: {', '.join(unknown)} not "
@@ -83,7 +81,7 @@ class RoadwayProjector(Node):
                                  qos_profile(QosKind.LATCHED))
         self.inbox = RawInbox(self, ImageBoxes, [boxes_topic(c) for c in self.cameras],
                               qos_profile(QosKind.STREAM), self.on_batch, period, most)
-        self.multi = RawInbox(self, ImageBoxesBatch, [t for t in multi or [] if t],
+        self.multi = RawInbox(self, ImageBoxesBatch, list(s.multi_camera_topics),
                               qos_profile(QosKind.STREAM), self.on_multi, period, most)
 
     def on_homography(self, msg: Homography) -> None:
