@@ -33,13 +33,19 @@ def test_track_then_eval(default_run: ScenarioRun, tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     assert "sort:" in result.stdout and (out / "metadata.yaml").is_file()
     result = _run(BIN / "i24-eval", out, "--truth", default_run.bag, "--json",
-                  tmp_path / "s.json", "--plots", tmp_path / "plots")
+                  tmp_path / "s.json", "--plots", tmp_path / "plots", "--why")
     assert result.returncode == 0, result.stderr
     scores = json.loads((tmp_path / "s.json").read_text())
     assert abs(scores["hota"] - 0.5116) < 0.02  # the pinned SORT score, through the CLIs
     assert scores["x_error_ft"] < 5.0
-    for name in ("time_space.png", "errors.png"):
+    for name in ("time_space.png", "errors.png", "why.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 20_000
+    why = scores["why"]                         # every switch the evaluator counted, explained
+    assert sum(why["switches"].values()) == scores["idsw"] > 0
+    assert why["switches"]["hand_off"] > 0 and "hand_off" in result.stdout
+    assert all(side.endswith(("_EB", "_WB")) for side in why["hand_off_switches_by_side"])
+    gps = _run(BIN / "i24-eval", out, "--gps", default_run.bag, "--why")
+    assert gps.returncode == 2 and "--why needs --truth" in gps.stderr
 
 
 def test_bench_table(default_run: ScenarioRun, tmp_path: Path) -> None:

@@ -3,7 +3,8 @@
     i24-track BAG --tracker NAME --out TRACKS [--calibration DIR] [--homographies SERIES]
               [--step-s SECONDS] [--quiet] [--strict]
     i24-eval TRACKS (--truth BAG | --gps BAG) [--detections BAG] [--x-range LO HI]
-             [--json FILE] [--plots DIR] [--allow-truncated] [--drop-nonfinite] [--force]
+             [--json FILE] [--plots DIR] [--why] [--allow-truncated] [--drop-nonfinite]
+             [--force]
     i24-bench-trackers BAG --out DIR [--trackers NAME ...] [--truth BAG] [--quiet]
 """
 
@@ -17,6 +18,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from i24_calib.calibration import Calibration
+from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.cli_args import number
@@ -38,12 +40,13 @@ from i24_track.eval_inputs import (
     write_source,
 )
 from i24_track.eval_stream import stream_frames
-from i24_track.plots import error_plot, time_space_plot
+from i24_track.plots import error_plot, time_space_plot, why_plot
 from i24_track.projection import ProjectionStats
 from i24_track.scored_pairs import first_state_stamp
 from i24_track.scoring import ScoreOptions, score_bags
 from i24_track.step import Step
 from i24_track.trackers import TRACKER_NAMES, make_tracker
+from i24_track.why import CAUSES, CameraEdges, explain_switches
 
 __all__ = ["main_bench", "main_eval", "main_track"]
 
@@ -173,7 +176,11 @@ def _eval_parser() -> argparse.ArgumentParser:
                    "the truth bag)")
     p.add_argument("--x-range", type=number(), nargs=2, metavar=("LO", "HI"))
     p.add_argument("--json", type=Path)
-    p.add_argument("--plots", type=Path, help="folder for time_space.png and errors.png")
+    p.add_argument("--plots", type=Path, help="folder for time_space.png and errors.png "
+                   "(and why.png with --why)")
+    p.add_argument("--why", action="store_true", help="attribute every ID switch and "
+                   "fragmentation to a cause (merge, gap, camera hand-off, stop-and-go; "
+                   "exact truth only; holds the frames in memory)")
     p.add_argument("--no-median-size", action="store_true",
                    help="keep each step's sizes (default: one median l, w, h per track)")
     p.add_argument("--allow-truncated", action="store_true",
@@ -199,6 +206,8 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
     if args.x_range and not args.x_range[0] < args.x_range[1]:
         raise I24Error(f"--x-range: LO must be below HI, got {args.x_range[0]} "
                        f"{args.x_range[1]}")
+    if args.why and not args.truth:
+        raise I24Error("--why needs --truth (the exact truth of every vehicle)")
     truth_bag = args.truth or args.gps
     check_same_scenario(args.tracks, truth_bag, args.force)
     gps_topic = gps_topic_or_truth(args.gps) if args.gps else None
@@ -222,24 +231,49 @@ def _cmd_eval(argv: Sequence[str] | None) -> int:
     print(f"x in {x_range} ft, {n_steps} steps{dropped}: {scores.row()}")
     print(f"matched pairs {errors.pairs}: mean |x| {errors.x:.2f} ft, |y| {errors.y:.2f} ft, "
           f"|speed| {errors.speed:.2f} ft/s")
+    if run.span is not None and (args.plots or args.why):   # exact truth: read again
+        lo, hi = run.span
+        truth = [t for t in load_truth(truth_bag) if lo <= t.stamp_ns <= hi]
+        tracks = load_tracks(args.tracks, allow_truncated=True,
+                             drop_nonfinite=args.drop_nonfinite).frames
+    why = _why(truth, tracks, truth_bag, x_range, args.plots) if args.why else None
     if args.json:
         args.json.write_text(_strict_json({
             **scores.__dict__, "x_error_ft": errors.x, "y_error_ft": errors.y,
             "speed_error_ft_s": errors.speed, "steps": n_steps,
             "protocol": "gps" if args.gps else "truth",
-            "dropped_nonfinite": n_dropped, "truncated": bool(problems)}))
+            "dropped_nonfinite": n_dropped, "truncated": bool(problems),
+            **({"why": why} if why else {})}))
     if args.plots:   # the time-space figure holds the frames (small runs)
         args.plots.mkdir(parents=True, exist_ok=True)
-        if run.span is not None:          # exact truth: read again, in the scored range
-            lo, hi = run.span
-            truth = [t for t in load_truth(truth_bag) if lo <= t.stamp_ns <= hi]
-            tracks = load_tracks(args.tracks, allow_truncated=True,
-                                 drop_nonfinite=args.drop_nonfinite).frames
         time_space_plot(truth, tracks, x_range, args.plots / "time_space.png",
                         args.tracks.name)
         error_plot(per_vehicle, args.plots / "errors.png")
         print(f"plots: {args.plots / 'time_space.png'}, {args.plots / 'errors.png'}")
     return 0
+
+
+def _why(truth: list[TracksArray], tracks: list[TracksArray], truth_bag: Path,
+         x_range: tuple[float, float], plots: Path | None) -> dict[str, object]:
+    """Print (and plot) the causes of the ID switches and fragmentations; their counts."""
+    cal = truth_bag / "calibration"
+    edges = CameraEdges.from_calibration(Calibration.load(cal)) if cal.is_dir() else None
+    events = explain_switches(truth, tracks, x_range, edges)
+    counts = {kind: events.counts(kind) for kind in ("switch", "fragment")}
+    print(f"{'cause':<12} {'switches':>8} {'fragments':>9}")
+    for cause in CAUSES:
+        print(f"{cause:<12} {counts['switch'][cause]:>8} {counts['fragment'][cause]:>9}")
+    sides = events.by_side()
+    if sides:
+        print("most hand-off switches: " + ", ".join(f"{n} {k}" for n, k in sides))
+    elif edges is None:
+        print(f"(no {cal}: hand-offs not told apart)")
+    if plots:
+        plots.mkdir(parents=True, exist_ok=True)
+        why_plot(events, x_range, plots / "why.png")
+        print(f"plot: {plots / 'why.png'}")
+    return {"switches": counts["switch"], "fragments": counts["fragment"],
+            "hand_off_switches_by_side": dict(sides)}
 
 
 def _cmd_bench(argv: Sequence[str] | None) -> int:

@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
+from i24_track.why import CAUSES, SwitchEvents
 
-__all__ = ["error_plot", "time_space_plot"]
+__all__ = ["error_plot", "time_space_plot", "why_plot"]
 
 
 def _pyplot():
@@ -69,6 +70,36 @@ def error_plot(per_vehicle: dict[int, np.ndarray], path: str | Path, title: str 
         axes[1, k].hist(data[:, k + 1], bins=80, color="tab:blue")
         axes[1, k].set_xlabel(labels[k])
     fig.suptitle(title or "errors of matched track-truth pairs (IoU >= 0.1)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def why_plot(events: SwitchEvents, x_range: tuple[float, float], path: str | Path,
+             title: str = "") -> None:
+    """ID switches and fragmentations by cause: counts, and where along x (stacked)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.5), width_ratios=(1, 2, 2))
+    colors = dict(zip(CAUSES, ("tab:red", "tab:orange", "tab:blue", "tab:purple",
+                                "tab:gray"), strict=True))
+    kinds = (("switch", events.switch), ("fragment", events.fragment))
+    width = 0.4
+    for k, (kind, _) in enumerate(kinds):
+        counts = events.counts(kind)
+        axes[0].bar(np.arange(len(CAUSES)) + (k - 0.5) * width, list(counts.values()), width,
+                    label=kind, color=("tab:red", "tab:blue")[k], alpha=0.8)
+    axes[0].set_xticks(np.arange(len(CAUSES)), CAUSES, rotation=30)
+    axes[0].set_ylabel("events")
+    axes[0].legend()
+    bins = np.linspace(x_range[0], x_range[1], 61)
+    for ax, (kind, sel) in zip(axes[1:], kinds, strict=True):
+        xs = [events.x[sel & (events.cause == c)] for c in CAUSES]
+        ax.hist(xs, bins=bins, stacked=True, label=list(CAUSES),
+                color=[colors[c] for c in CAUSES])
+        ax.set_xlabel("roadway x (ft)")
+        ax.set_ylabel(f"{kind}es" if kind == "switch" else f"{kind}s")
+        ax.legend(fontsize=8)
+    fig.suptitle(title or "why identities break (i24-eval --why)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -10,6 +10,7 @@ tracked truth id goes missing inside its tracked span).  Sparse throughout.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from i24_track.assignment import max_weight_assignment
 from i24_track.metrics.sequence import EvalSequence
 
-__all__ = ["CONTINUE_BONUS", "ClearResult", "clear_mot"]
+__all__ = ["CONTINUE_BONUS", "ClearResult", "clear_matches", "clear_mot"]
 
 _EPS = np.finfo(float).eps
 #: Score bonus that makes continuing last timestep's match win over any similarity.
@@ -63,6 +64,26 @@ class ClearResult:
                 "frag": self.frag}
 
 
+def clear_matches(seq: EvalSequence, threshold: float = 0.5
+                  ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+    """CLEAR's matching, step by step: ``(step, matched truth ids, their tracker ids, their
+    similarities)`` for every step with both truth and tracker entries (the others keep the
+    previous such step's matches for the continuation bonus, as TrackEval)."""
+    prev_step = np.full(seq.num_gt_ids, np.nan)   # tracker id matched at the last such step
+    for step, (g, t, (r, c, s)) in enumerate(zip(seq.gt_ids, seq.tracker_ids, seq.pairs,
+                                                 strict=True)):
+        if len(g) == 0 or len(t) == 0:
+            continue
+        ok = s >= threshold - _EPS
+        r, c, s = r[ok], c[ok], s[ok]
+        score = CONTINUE_BONUS * (t[c] == prev_step[g[r]]) + s
+        k = max_weight_assignment(r, c, score, len(g), len(t))
+        m_gt, m_tr = g[r[k]], t[c[k]]
+        prev_step[:] = np.nan
+        prev_step[m_gt] = m_tr
+        yield step, m_gt, m_tr, s[k]
+
+
 def clear_mot(seq: EvalSequence, threshold: float = 0.5) -> ClearResult:
     """CLEAR MOT of one sequence at a similarity threshold."""
     n = seq.num_gt_ids
@@ -70,12 +91,13 @@ def clear_mot(seq: EvalSequence, threshold: float = 0.5) -> ClearResult:
     motp_sum = 0.0
     gt_count, matched_count, frag_count = np.zeros(n), np.zeros(n), np.zeros(n)
     prev_id = np.full(n, np.nan)        # last tracker id each truth id was matched to
-    prev_step = np.full(n, np.nan)      # tracker id matched at the previous timestep
+    tracked = np.zeros(n, bool)         # matched at the previous effective step
     last_seen_step = np.full(n, -1)     # for py-motmetrics' fragmentations
     missing_since_tracked = np.zeros(n, bool)
     frag_mm = 0
-    for step, (g, t, (r, c, s)) in enumerate(zip(seq.gt_ids, seq.tracker_ids, seq.pairs,
-                                                 strict=True)):
+    matches = clear_matches(seq, threshold)
+    upcoming = next(matches, None)
+    for step, (g, t) in enumerate(zip(seq.gt_ids, seq.tracker_ids, strict=True)):
         if len(g) == 0:
             fp += len(t)
             continue
@@ -84,20 +106,18 @@ def clear_mot(seq: EvalSequence, threshold: float = 0.5) -> ClearResult:
             gt_count[g] += 1
             missing_since_tracked[g[last_seen_step[g] >= 0]] = True
             continue
-        ok = s >= threshold - _EPS
-        r, c, s = r[ok], c[ok], s[ok]
-        score = CONTINUE_BONUS * (t[c] == prev_step[g[r]]) + s
-        k = max_weight_assignment(r, c, score, len(g), len(t))
-        m_gt, m_tr = g[r[k]], t[c[k]]
+        assert upcoming is not None and upcoming[0] == step
+        _, m_gt, m_tr, sims = upcoming
+        upcoming = next(matches, None)
         before = prev_id[m_gt]
         idsw += int(np.sum(~np.isnan(before) & (m_tr != before)))
         gt_count[g] += 1
         matched_count[m_gt] += 1
-        not_tracked_before = np.isnan(prev_step)
         prev_id[m_gt] = m_tr
-        prev_step[:] = np.nan
-        prev_step[m_gt] = m_tr
-        frag_count += not_tracked_before & ~np.isnan(prev_step)
+        now = np.zeros(n, bool)
+        now[m_gt] = True
+        frag_count += ~tracked & now
+        tracked = now
         # py-motmetrics: a miss inside the tracked span, counted when tracking resumes
         frag_mm += int(missing_since_tracked[m_gt].sum())
         missing_since_tracked[m_gt] = False
@@ -107,7 +127,7 @@ def clear_mot(seq: EvalSequence, threshold: float = 0.5) -> ClearResult:
         tp += len(m_gt)
         fn += len(g) - len(m_gt)
         fp += len(t) - len(m_gt)
-        motp_sum += float(s[k].sum())
+        motp_sum += float(sims.sum())
     present = gt_count > 0
     ratio = matched_count[present] / gt_count[present]
     mt = int(np.sum(ratio > 0.8))
