@@ -28,7 +28,8 @@ from i24_msgs_py.topics import TRUTH_TOPIC
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.batch import roadway_steps, run_tracker
-from i24_track.evaluate import score_tracks
+from i24_track.eval_inputs import detections_time_range
+from i24_track.scoring import score_frames
 from i24_track.trackers import make_tracker
 from i24_track.trajectories import to_frames
 
@@ -39,7 +40,7 @@ def _track(bag: Path, cal: Calibration, records: list, truth: list, x_range) -> 
     frames = roadway_steps(bag, cal, homographies=records)
     tracks = to_frames(run_tracker(make_tracker("bytetrack_l2"), frames),
                        [f.stamp_ns for f in frames])
-    return score_tracks(truth, tracks, x_range).__dict__
+    return score_frames(truth, tracks, detections_time_range(bag), x_range).__dict__
 
 
 def main() -> None:

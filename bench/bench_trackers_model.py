@@ -26,7 +26,9 @@ from i24_msgs_py.topics import TRUTH_TOPIC
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.batch import roadway_steps, run_tracker
-from i24_track.evaluate import TrackScores, score_tracks
+from i24_track.eval_inputs import detections_time_range
+from i24_track.evaluate import TrackScores
+from i24_track.scoring import score_frames
 from i24_track.trackers import TRACKER_NAMES, make_tracker
 from i24_track.trajectories import to_frames
 
@@ -39,10 +41,11 @@ def score_set(detections: Path, truth: list, x_range: tuple[float, float]
     """Every tracker on one detection bag (its calibration: the reference homographies)."""
     steps = roadway_steps(detections, Calibration.load(detections / "calibration"))
     stamps = [t.stamp_ns for t in truth]
+    det_range = detections_time_range(detections)
     out = {}
     for name in TRACKER_NAMES:
         tracks = to_frames(run_tracker(make_tracker(name, truth=truth), steps), stamps)
-        out[name] = score_tracks(truth, tracks, x_range)
+        out[name] = score_frames(truth, tracks, det_range, x_range)   # i24-eval's protocol
     return out
 
 

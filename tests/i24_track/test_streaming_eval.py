@@ -43,6 +43,7 @@ from i24_track.metrics.keyed import IdIndex, KeyedSums
 from i24_track.metrics.mot_files import mot_sequence
 from i24_track.metrics.roadway import batch_iou, flat_frames, footprints
 from i24_track.metrics.streaming import StreamScores
+from i24_track.scoring import score_frames
 from i24_track.trackers import make_tracker
 from i24_track.trajectories import to_frames
 
@@ -295,6 +296,12 @@ def test_default_scenario_scores_are_the_in_memory_ones(default_run: ScenarioRun
     want = evaluate_tracks(roadway_sequence(default_run.truth, median_sizes(tracks),
                                             default_run.covered))
     _assert_same_scores(want, score_tracks(default_run.truth, tracks, default_run.covered))
+    whole = (stamps[0], stamps[-1])            # the CLIs' protocol on frames: the same
+    _assert_same_scores(want, score_frames(default_run.truth, tracks, whole,
+                                           default_run.covered))
+    cut = score_frames(default_run.truth, tracks, (stamps[100], stamps[-1]),
+                       default_run.covered)    # App. 6.1 rule 1: the truth within the range
+    assert cut.recall != want.recall
 
 
 def _reference_median_sizes(frames: list[TracksArray]) -> list[TracksArray]:

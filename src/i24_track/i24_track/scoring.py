@@ -13,7 +13,7 @@ their bags (memory bounded by the evaluator's, not by the run):
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,13 +21,13 @@ from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import TRACKS_TOPIC, TRUTH_TOPIC
 from i24_track.eval_stream import stream_frames
-from i24_track.evaluate import RoadwayEvaluation, stream_evaluation
+from i24_track.evaluate import RoadwayEvaluation, TrackScores, stream_evaluation
 from i24_track.gps_stream import stream_score_gps
 from i24_track.protocol import GpsProtocol
 from i24_track.scored_pairs import ScoredPairs
 from i24_track.split_sizes import exact_size_table
 
-__all__ = ["BagScores", "ScoreOptions", "score_bags"]
+__all__ = ["BagScores", "ScoreOptions", "score_bags", "score_frames"]
 
 #: called for a fresh iterator over a bag's frames, in stamp order
 TrackFrames = Callable[[], Iterator[TracksArray]]
@@ -96,19 +96,29 @@ def score_bags(tracks_bag: Path, truth_bag: Path, det_range: tuple[int, int],
 
     if options.gps:
         return _score_gps(tracks, tracks_bag, truth_bag, det_range, x_range, options, report)
-    return _score_truth(tracks, truth_bag, det_range, x_range, options, report)
-
-
-def _score_truth(tracks: TrackFrames, truth_bag: Path, det_range: tuple[int, int],
-                 x_range: tuple[float, float], options: ScoreOptions,
-                 report: dict[str, object]) -> BagScores:
-    """Exact truth: one pass for the median sizes, then the evaluator's."""
 
     def truth() -> Iterator[TracksArray]:
         return stream_frames(truth_bag, options.truth_topic, check=False)
 
-    pairs = ScoredPairs(truth, tracks, det_range,
-                        f"{truth_bag}: no truth on {options.truth_topic}")
+    return _score_truth(tracks, truth, f"{truth_bag}", det_range, x_range, options, report)
+
+
+def score_frames(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
+                 det_range: tuple[int, int], x_range: tuple[float, float],
+                 median_size: bool = True) -> TrackScores:
+    """:func:`score_bags`' exact-truth protocol on frames in memory (the benchmarks' runs
+    that never reach a bag): the same pairing, range and sizes, so the same numbers."""
+    options = ScoreOptions(median_size=median_size)
+    run = _score_truth(lambda: iter(tracks), lambda: iter(truth), "truth", det_range,
+                       x_range, options, {})
+    return run.evaluation.scores
+
+
+def _score_truth(tracks: TrackFrames, truth: TrackFrames, name: str,
+                 det_range: tuple[int, int], x_range: tuple[float, float],
+                 options: ScoreOptions, report: dict[str, object]) -> BagScores:
+    """Exact truth: one pass for the median sizes, then the evaluator's."""
+    pairs = ScoredPairs(truth, tracks, det_range, f"{name}: no truth on {options.truth_topic}")
     steps = [0]
 
     def counted() -> Iterator[tuple[TracksArray, TracksArray | None]]:
@@ -121,7 +131,7 @@ def _score_truth(tracks: TrackFrames, truth_bag: Path, det_range: tuple[int, int
     ev = stream_evaluation(counted, x_range, per_vehicle=options.per_vehicle,
                            tracker_sizes=sizes)
     if pairs.span is None:           # set by every complete reading
-        raise I24Error(f"{truth_bag}: the evaluation ended before the truth did")
+        raise I24Error(f"{name}: the evaluation ended before the truth did")
     return BagScores(ev, steps[0], pairs.span, report, [], [])
 
 
