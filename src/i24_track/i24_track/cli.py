@@ -62,17 +62,21 @@ def _covered(bag: Path, override: Sequence[float] | None) -> tuple[float, float]
     return 0.0, 23_000.0  # the seed's evaluation range
 
 
-def _class_sizes(bag: Path, calibration: Path | None
-                 ) -> dict[int, tuple[float, float, float]] | None:
-    """The calibration's fitted class sizes, the tracker's size priors (None: a bag of
-    roadway detections without a calibration; the tracker's defaults)."""
-    folder = calibration or bag / "calibration"
-    if not folder.is_dir():
+def _calibration(bag: Path, path: Path | None) -> Calibration | None:
+    """The calibration that projects the bag's image boxes (``path``, else the bag's);
+    None for a bag of roadway detections without ``path``."""
+    if path is None and has_roadway_detections(bag):
         return None
-    return {int(c): size for c, size in Calibration.load(folder).class_sizes.items()}
+    return Calibration.load(path or bag / "calibration")
 
 
-def _steps(bag: Path, calibration: Path | None, homographies: Sequence[Path] = (),
+def _class_sizes(cal: Calibration | None) -> dict[int, tuple[float, float, float]] | None:
+    """The calibration's fitted class sizes, the tracker's size priors (None: the
+    tracker's defaults)."""
+    return None if cal is None else {int(c): size for c, size in cal.class_sizes.items()}
+
+
+def _steps(bag: Path, cal: Calibration | None, homographies: Sequence[Path] = (),
            step_s: float = 0.0, progress: bool = True, strict: bool = False,
            stats: ProjectionStats | None = None) -> Iterator[Step]:
     """The bag's detections as a stream of roadway steps (what every tracker then runs on):
@@ -80,13 +84,12 @@ def _steps(bag: Path, calibration: Path | None, homographies: Sequence[Path] = (
     are.  A truncated bag or a bad chunk is a warning once the stream ends (``strict``: an
     error)."""
     stats = stats if stats is not None else ProjectionStats()
-    if calibration is None and has_roadway_detections(bag):
+    if cal is None:
         if homographies:
             raise I24Error(f"{bag}: holds roadway detections already; --homographies applies "
                            "to per-camera image boxes only")
         yield from stream_roadway_detection_steps(bag, step_s, progress, strict, stats)
     else:
-        cal = Calibration.load(calibration or bag / "calibration")
         records = [r for path in homographies
                    for _, r in BagReader(path, strict=strict).arrays([HOMOGRAPHY_TOPIC])]
         yield from stream_roadway_steps(bag, cal, stats, records, step_s, progress, strict)
@@ -144,11 +147,11 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
     _check_out(args.out)
     rasters = _rasters(args.bag, ["detections", args.tracker]) if args.plots else {}
     stats = ProjectionStats()
-    steps = _steps(args.bag, args.calibration, args.homographies, args.step_s,
+    cal = _calibration(args.bag, args.calibration)
+    steps = _steps(args.bag, cal, args.homographies, args.step_s,
                    progress=not args.quiet, strict=args.strict, stats=stats)
     truth = load_truth(args.bag) if args.tracker == "oracle" else None
-    tracker = make_tracker(args.tracker, truth=truth,
-                           class_sizes=_class_sizes(args.bag, args.calibration))
+    tracker = make_tracker(args.tracker, truth=truth, class_sizes=_class_sizes(cal))
     run = track_to_bags({args.tracker: tracker}, steps,
                         {args.tracker: args.out}, progress=not args.quiet,
                         rasters=rasters)[args.tracker]
@@ -311,10 +314,10 @@ def _cmd_bench(argv: Sequence[str] | None) -> int:
     for out in outs.values():
         _check_out(out)
     (args.out / "tracks").mkdir(exist_ok=True)
-    sizes = _class_sizes(args.bag, None)
-    trackers = {name: make_tracker(name, truth=truth, class_sizes=sizes)
+    cal = _calibration(args.bag, None)
+    trackers = {name: make_tracker(name, truth=truth, class_sizes=_class_sizes(cal))
                 for name in args.trackers}
-    steps = _steps(args.bag, None, step_s=args.step_s, progress=not args.quiet,
+    steps = _steps(args.bag, cal, step_s=args.step_s, progress=not args.quiet,
                    strict=args.strict)   # made once, each step given to every tracker
     rasters = _rasters(args.bag, ["detections", *args.trackers])
     runs = track_to_bags(trackers, steps, outs, progress=not args.quiet, rasters=rasters)

@@ -11,10 +11,10 @@ of both ``schema/tracker.schema.json`` (Autoware's layout), written by
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from i24_msgs_py import param_files
 from i24_msgs_py.settings import check_settings, json_schema, setting
 from i24_track.trackers.config import TrackerConfig
 from i24_track.trackers.registry import TRACKER_NAMES
@@ -57,21 +57,18 @@ class TrackerNodeSettings:
 def parameter_file() -> dict[str, Any]:
     """``config/tracker.param.yaml``'s content: the node's parameters at their defaults
     (no ``config.*``: each would override the chosen preset's field)."""
-    return {NODE_NAME: {"ros__parameters": dataclasses.asdict(TrackerNodeSettings())}}
+    return param_files.parameter_file(NODE_NAME, TrackerNodeSettings())
 
 
 def parameter_schema() -> dict[str, Any]:
-    """The JSON schema of the parameter file (draft-07, Autoware's shape)."""
-    node = json_schema(TrackerNodeSettings, "i24-tracker")
-    node.pop("$schema")
+    """The JSON schema of the parameter file (draft-07, Autoware's shape), the preset's
+    fields under ``config`` (without defaults: the chosen preset's)."""
+    schema = param_files.parameter_schema(NODE_NAME, "i24-tracker", TrackerNodeSettings)
     config = json_schema(TrackerConfig, "overrides of the preset's fields")
     config.pop("$schema")
     config["properties"].pop("name")
     for prop in config["properties"].values():
-        prop.pop("default", None)                    # the chosen preset's
-    node["properties"]["config"] = config
-    params = {"type": "object", "properties": {"ros__parameters": node},
-              "required": ["ros__parameters"]}
-    return {"$schema": "http://json-schema.org/draft-07/schema#",
-            "title": "Parameters of i24-tracker", "type": "object",
-            "properties": {NODE_NAME: params, "/**": params}, "additionalProperties": False}
+        prop.pop("default", None)
+    node = schema["properties"][NODE_NAME]["properties"]["ros__parameters"]
+    node["properties"]["config"] = config           # the same object under "/**"
+    return schema

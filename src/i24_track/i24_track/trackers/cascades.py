@@ -9,6 +9,7 @@ A cascade gets the tracker as a :class:`TrackerView`: its table, step count, and
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar, Protocol
@@ -16,7 +17,7 @@ from typing import TYPE_CHECKING, ClassVar, Protocol
 import numpy as np
 
 from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
-from i24_msgs_py.errors import I24Error
+from i24_msgs_py.errors import ConfigError
 from i24_track.step import Step
 from i24_track.trackers import births
 from i24_track.trackers.policies import CASCADES, COSTS, CostFn
@@ -76,7 +77,7 @@ class TrackerView(Protocol):
     def drop(self, reason: str, n: int) -> None: ...
 
 
-class Cascade:
+class Cascade(ABC):
     """Base of the cascade policies: :meth:`match` (abstract) and the birth rule.
 
     ``reuses_ids``: a track id may come back after its track ended (the Oracle's)."""
@@ -89,11 +90,13 @@ class Cascade:
 
     @classmethod
     def check(cls, config: TrackerConfig) -> None:
-        """Raise :class:`I24Error` if ``config`` does not suit this cascade."""
+        """Raise :class:`ConfigError` if ``config`` does not suit this cascade (the
+        base: every config does)."""
+        return None
 
+    @abstractmethod
     def match(self, tracker: TrackerView, step: Step) -> Matching:
         """Match the step's (fused) boxes to the tracks."""
-        raise NotImplementedError
 
     def birth_threshold(self) -> float:
         """The confidence a leftover box needs to start a track."""
@@ -146,7 +149,7 @@ class ByteCascade(Cascade):
     @classmethod
     def check(cls, config: TrackerConfig) -> None:
         if not config.low < config.high:
-            raise I24Error(f"tracker {config.name}: low must be below high (the second "
+            raise ConfigError(f"tracker {config.name}: low must be below high (the second "
                            f"stage takes low < score < high), got low {config.low}, high "
                            f"{config.high}")
 
