@@ -28,6 +28,7 @@ setup(
             "i24-track = i24_track.cli:main_track",
             "i24-eval = i24_track.cli:main_eval",
             "i24-bench-trackers = i24_track.cli:main_bench",
+            "i24-link = i24_track.linking.cli:main_link",
         ],
     },
 )

@@ -1,7 +1,8 @@
 """Command lines of i24_track.
 
     i24-track BAG --tracker NAME --out TRACKS [--calibration DIR] [--homographies SERIES]
-              [--step-s SECONDS] [--quiet] [--strict]
+              [--step-s SECONDS] [--link [--link-config FILE] [--no-smooth]] [--quiet]
+              [--strict]
     i24-eval TRACKS (--truth BAG | --gps BAG) [--detections BAG] [--x-range LO HI]
              [--json FILE] [--plots DIR] [--why] [--allow-truncated] [--drop-nonfinite]
              [--force]
@@ -13,7 +14,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import sys
+import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -40,6 +43,8 @@ from i24_track.eval_inputs import (
     write_source,
 )
 from i24_track.eval_stream import stream_frames
+from i24_track.linking.bags import link_bag
+from i24_track.linking.cli import add_link_arguments, link_config, report
 from i24_track.plots import error_plot, time_space_plot, why_plot
 from i24_track.projection import ProjectionStats
 from i24_track.scored_pairs import first_state_stamp
@@ -141,10 +146,14 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
                    help="refuse a truncated bag or a chunk that fails its CRC (default: warn)")
     p.add_argument("--plots", type=Path, metavar="DIR", help="time-space diagrams of the "
                    "detections and of the tracks (seed Fig. 15/16), rasterized")
+    p.add_argument("--link", action="store_true", help="then link the tracklets into "
+                   "trajectories and smooth them (i24-link): OUT holds the linked tracks")
+    add_link_arguments(p)
     args = p.parse_args(argv)
     if not 0.0 <= args.step_s <= 1.0:
         raise I24Error(f"--step-s must be in [0, 1] s, got {args.step_s}")
     _check_out(args.out)
+    linking = link_config(args) if args.link else None   # a bad file fails before tracking
     rasters = _rasters(args.bag, ["detections", args.tracker]) if args.plots else {}
     stats = ProjectionStats()
     cal = _calibration(args.bag, args.calibration)
@@ -152,13 +161,26 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
                    progress=not args.quiet, strict=args.strict, stats=stats)
     truth = load_truth(args.bag) if args.tracker == "oracle" else None
     tracker = make_tracker(args.tracker, truth=truth, class_sizes=_class_sizes(cal))
-    run = track_to_bags({args.tracker: tracker}, steps,
-                        {args.tracker: args.out}, progress=not args.quiet,
-                        rasters=rasters)[args.tracker]
-    write_source(args.out, args.bag, {"tracker": args.tracker})
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    online = Path(tempfile.mkdtemp(prefix=f".{args.out.name}.", dir=args.out.parent)) \
+        / "online" if linking else args.out
+    try:
+        run = track_to_bags({args.tracker: tracker}, steps,
+                            {args.tracker: online}, progress=not args.quiet,
+                            rasters=rasters)[args.tracker]
+        write_source(online, args.bag, {"tracker": args.tracker})
+        if linking:
+            linked = link_bag(online, args.out, linking, smooth=not args.no_smooth,
+                              progress=not args.quiet)
+    finally:
+        if linking:
+            shutil.rmtree(online.parent, ignore_errors=True)
     print(f"i24-track: {args.tracker}: {run.boxes} boxes ({stats.dropped or 'none'} dropped "
           f"in projection) -> {run.ids} tracks in {run.seconds:.1f} s "
-          f"({run.boxes_per_s:,.0f} boxes/s in the tracker); wrote {args.out}")
+          f"({run.boxes_per_s:,.0f} boxes/s in the tracker)"
+          + ("" if linking else f"; wrote {args.out}"))
+    if linking:
+        print(report("i24-track --link", linked, args.out))
     if args.plots:
         for path in _save_rasters(rasters, args.plots, args.bag.name):
             print(f"plot: {path}")

@@ -14,7 +14,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.csgraph import min_weight_full_bipartite_matching
 
-__all__ = ["max_weight_total"]
+__all__ = ["max_weight_matching", "max_weight_total"]
 
 #: Added to the heaviest edge to make every cost positive (LAPJVsp ignores zero entries).
 _MARGIN = 1.0
@@ -30,12 +30,22 @@ def max_weight_total(i: np.ndarray, j: np.ndarray, weight: np.ndarray, n_rows: i
         i, j: (E,) int row and column of each edge, in [0, n_rows) and [0, n_cols).
         weight: (E,) float; integer-valued weights (counts) give an exact total.
     """
+    matched = max_weight_matching(i, j, weight, n_cols)
+    return float(np.asarray(weight, np.float64)[matched].sum())
+
+
+def max_weight_matching(i: np.ndarray, j: np.ndarray, weight: np.ndarray, n_cols: int
+                        ) -> np.ndarray:
+    """The edges of a maximum-weight matching (``i``, ``j``, ``weight`` as
+    :func:`max_weight_total`'s; edges of weight <= 0 never matched): (M,) int64 indices
+    into them."""
     i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
     w = np.asarray(weight, np.float64)
     keep = w > 0
+    edge = np.flatnonzero(keep)
     i, j, w = i[keep], j[keep], w[keep]
     if not len(i):
-        return 0.0
+        return edge
     rows, inv_r = np.unique(i, return_inverse=True)      # only rows with an edge
     big = float(w.max()) + _MARGIN
     n = len(rows)
@@ -47,5 +57,4 @@ def max_weight_total(i: np.ndarray, j: np.ndarray, weight: np.ndarray, n_rows: i
     real = np.flatnonzero(col < n_cols)
     key = inv_r * n_cols + j
     order = np.argsort(key)
-    at = order[np.searchsorted(key[order], real * n_cols + col[real])]
-    return float(w[at].sum())
+    return edge[order[np.searchsorted(key[order], real * n_cols + col[real])]]

@@ -1,0 +1,114 @@
+"""The tracklets of a tracks table and what linking compares of them: their two ends.
+
+A tracks table is every state of a tracker's output as columns
+(:data:`~i24_track.state_table.STATE_COLUMNS` plus ``stamp_ns``), sorted by (id, stamp):
+:func:`~i24_track.state_table.states_by_track` of its frames.  Rows with status
+``CONFIRMED`` are the tracker's measured states (a box was matched there); the others it
+interpolated.  A tracklet's ends are its first and last measured states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from i24_msgs_py.arrays import TrackStatus
+
+__all__ = ["SPEED_SETTLE_ROWS", "Tracklets", "table_starts"]
+
+#: A tracklet's start speed is read this many measured rows after its birth (the birth's
+#: is only the tracker's prior).
+SPEED_SETTLE_ROWS = 10
+
+
+def table_starts(ids: np.ndarray) -> np.ndarray:
+    """(T + 1,) row offsets of the runs of equal ``ids`` (N,) (sorted by id)."""
+    ids = np.asarray(ids)
+    if not len(ids):
+        return np.zeros(1, np.int64)
+    return np.r_[0, np.flatnonzero(ids[1:] != ids[:-1]) + 1, len(ids)].astype(np.int64)
+
+
+@dataclass(frozen=True)
+class Tracklets:
+    """T tracklets of a tracks table.
+
+    Attributes:
+        ids: (T,) uint64 track ids.
+        starts: (T + 1,) int64 row offsets into the table (tracklet t: ``starts[t]:
+            starts[t + 1]``).
+        t0, t1: (T,) int64 stamps (ns) of the first and the last measured state.
+        head, tail: (T, 6) float64 [x, y, l, w, h, v] at those states (ft, ft/s; the head's
+            speed read ``SPEED_SETTLE_ROWS`` measured rows in, or at the tail if sooner).
+        size: (T, 3) float64 median l, w, h of the measured states (ft).
+        direction: (T,) int8 (+1 EB, -1 WB).  classes: (T,) int64 the class most measured
+            states have.  measured: (T,) int64 measured states.
+    """
+
+    ids: np.ndarray
+    starts: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    head: np.ndarray
+    tail: np.ndarray
+    size: np.ndarray
+    direction: np.ndarray
+    classes: np.ndarray
+    measured: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.ids)
+        if len(self.starts) != n + 1 or self.head.shape != (n, 6) or self.size.shape != (n, 3):
+            raise ValueError("Tracklets: ids (T,), starts (T + 1,), head / tail (T, 6) and "
+                             "size (T, 3) must agree")
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, np.ndarray]) -> Tracklets:
+        """The tracklets of a tracks table sorted by (id, stamp); a tracklet without a
+        measured state takes all of its states as measured."""
+        starts = table_starts(table["ids"])
+        n_rows, n = len(table["ids"]), len(starts) - 1
+        owner = np.repeat(np.arange(n), np.diff(starts))
+        measured = np.asarray(table["status"]) == TrackStatus.CONFIRMED
+        count = np.bincount(owner[measured], minlength=n)
+        measured = measured | (count == 0)[owner]
+        count = np.bincount(owner[measured], minlength=n)
+        rows = np.flatnonzero(measured)              # measured rows, by tracklet then time
+        first = np.r_[0, np.cumsum(count)[:-1]]      # index into rows of each first one
+        head_at = rows[first + np.minimum(SPEED_SETTLE_ROWS, count - 1)]
+        head, tail = rows[first], rows[first + count - 1]
+        state = np.column_stack([np.asarray(table[k], np.float64) for k in
+                                 ("x", "y", "length", "width", "height", "speed")]) \
+            if n_rows else np.zeros((0, 6))
+        head_state = state[head].copy()
+        head_state[:, 5] = state[head_at, 5]
+        size = _median_sizes(state[rows, 2:5], count)
+        cls_ = np.asarray(table["classes"], np.int64)
+        votes = np.zeros((n, int(cls_.max(initial=0)) + 1), np.int64)
+        np.add.at(votes, (owner[rows], cls_[rows]), 1)
+        stamps = np.asarray(table["stamp_ns"], np.int64)
+        return cls(ids=np.asarray(table["ids"])[starts[:-1]], starts=starts,
+                   t0=stamps[head], t1=stamps[tail], head=head_state, tail=state[tail],
+                   size=size, direction=np.asarray(table["direction"], np.int8)[starts[:-1]],
+                   classes=votes.argmax(axis=1), measured=count)
+
+
+def _median_sizes(sizes: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """(T, 3) per-run medians of ``sizes`` (M, 3), runs of ``count`` (T,) rows in order."""
+    owner = np.repeat(np.arange(len(count)), count)
+    out = np.zeros((len(count), 3))
+    if not len(owner):
+        return out
+    first = np.r_[0, np.cumsum(count)[:-1]]
+    for k in range(3):
+        order = np.lexsort((sizes[:, k], owner))
+        ranked = sizes[order, k]
+        lo = first + (count - 1) // 2
+        hi = first + count // 2
+        out[:, k] = 0.5 * (ranked[lo] + ranked[hi])
+    return out
