@@ -31,6 +31,7 @@ from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.batch import roadway_steps, run_tracker
 from i24_track.eval_inputs import detections_time_range
+from i24_track.evaluate import TrackScores
 from i24_track.linking.relink import link_frames
 from i24_track.scoring import score_frames
 from i24_track.trackers import TRACKER_NAMES, make_tracker
@@ -44,6 +45,9 @@ REPO = Path(__file__).resolve().parents[1]
 SET = [("default s100", "default.yaml", 100), ("default s101", "default.yaml", 101),
        ("default s102", "default.yaml", 102), ("dense s100", "eval/dense.yaml", 100),
        ("drift s100", "eval/drift.yaml", 100), ("real s100", "eval/real.yaml", 100)]
+#: the stage's ablation: smoothing alone, linking alone (gaps linear), both (the default)
+VARIANTS = {"rts_only_": {"link": False}, "link_only_": {"link": True, "smooth": False},
+            "linked_": {}}
 
 
 def scenario_bag(folder: Path, scenario: str, seed: int) -> Path:
@@ -64,39 +68,51 @@ def run_scenario(bag: Path, trackers: list[str]) -> dict[str, dict[str, float]]:
     det_range = detections_time_range(bag)
     steps = roadway_steps(bag, cal)
     sizes = {int(c): s for c, s in cal.class_sizes.items()}
-    out = {}
+    lo, hi = det_range
+    vehicles = len({int(i) for t in truth if lo <= t.stamp_ns <= hi
+                    for i in t.ids[(t.x >= x_range[0]) & (t.x <= x_range[1])]})
+    out: dict[str, dict[str, float]] = {"truth": {"vehicles": vehicles}}
     for name in ["oracle", *trackers]:
         frames = to_frames(run_tracker(make_tracker(name, truth=truth, class_sizes=sizes),
                                        steps), stamps)
-        online = score_frames(truth, frames, det_range, x_range)   # type: ignore[arg-type]
-        row = {"hota": online.hota, "ass_a": online.ass_a, "idsw": online.idsw,
-               "ids_per_gt": online.ids_per_gt}
-        if name != "oracle":
+        row = _scores("", score_frames(truth, frames, det_range, x_range))  # type: ignore[arg-type]
+        variants = {"rts_only_": {"link": False}} if name == "oracle" else VARIANTS
+        for prefix, options in variants.items():
             t0 = time.perf_counter()
-            linked_frames, result = link_frames(frames)
-            row["link_s"] = time.perf_counter() - t0
-            linked = score_frames(truth, linked_frames, det_range, x_range)  # type: ignore[arg-type]
-            row.update(linked_hota=linked.hota, linked_ass_a=linked.ass_a,
-                       linked_idsw=linked.idsw, linked_ids_per_gt=linked.ids_per_gt,
-                       tracklets=result.tracklets, links=len(result.links))
+            changed, result = link_frames(frames, **options)
+            if prefix == "linked_":
+                row.update(link_s=time.perf_counter() - t0, tracklets=result.tracklets,
+                           links=len(result.links))
+            row.update(_scores(prefix, score_frames(truth, changed, det_range,  # type: ignore[arg-type]
+                                                    x_range)))
         out[name] = row
     return out
 
 
+def _scores(prefix: str, s: TrackScores) -> dict[str, float]:
+    return {f"{prefix}{k}": float(getattr(s, k)) for k in ("hota", "det_a", "ass_a", "idsw",
+                                                           "ids_per_gt")}
+
+
 def table(results: dict[str, dict[str, dict[str, float]]], trackers: list[str]) -> str:
-    lines = ["| scenario | tracker | HOTA | x Oracle | AssA | IDsw | IDs/GT | linked HOTA | "
-             "x Oracle | AssA | IDsw | IDs/GT |", "|---" * 12 + "|"]
+    """HOTA (and its ratio to the Oracle's) online, smoothed only, linked only, both; AssA,
+    IDsw and IDs/GT online and with both."""
+    lines = ["| scenario | tracker | HOTA | x Oracle | + RTS | + link | + link + RTS | "
+             "x Oracle | AssA | IDsw | IDs/GT | AssA linked | IDsw | IDs/GT |",
+             "|---" * 14 + "|"]
     for scen, rows in results.items():
         o = rows["oracle"]["hota"]
-        lines.append(f"| {scen} | oracle | {o:.3f} | 1.000 | {rows['oracle']['ass_a']:.3f} | "
-                     f"{rows['oracle']['idsw']} | {rows['oracle']['ids_per_gt']:.2f} | | | | | |")
+        r = rows["oracle"]
+        lines.append(f"| {scen} | oracle | {o:.3f} | 1.000 | {r['rts_only_hota']:.3f} | | | | "
+                     f"{r['ass_a']:.3f} | {r['idsw']:.0f} | {r['ids_per_gt']:.2f} | | | |")
         for name in trackers:
             r = rows[name]
             lines.append(
                 f"| {scen} | {name} | {r['hota']:.3f} | {r['hota'] / o:.3f} | "
-                f"{r['ass_a']:.3f} | {r['idsw']} | {r['ids_per_gt']:.2f} | "
+                f"{r['rts_only_hota']:.3f} | {r['link_only_hota']:.3f} | "
                 f"{r['linked_hota']:.3f} | {r['linked_hota'] / o:.3f} | "
-                f"{r['linked_ass_a']:.3f} | {r['linked_idsw']} | "
+                f"{r['ass_a']:.3f} | {r['idsw']:.0f} | {r['ids_per_gt']:.2f} | "
+                f"{r['linked_ass_a']:.3f} | {r['linked_idsw']:.0f} | "
                 f"{r['linked_ids_per_gt']:.2f} |")
     return "\n".join(lines)
 
@@ -116,10 +132,13 @@ def checks(results: dict[str, dict[str, dict[str, float]]], trackers: list[str])
         if l2 and sort:
             parts.append(f"L2 >= SORT online {l2['hota'] >= sort['hota']}, linked "
                          f"{l2['linked_hota'] >= sort['linked_hota']}")
-        parts.append(f"IDs/GT online {rows[best]['ids_per_gt']:.2f} (<= 1.2: "
+        n = rows["truth"]["vehicles"]
+        parts.append(f"ids per truth vehicle online {rows[best]['ids_per_gt']:.2f} (<= 1.2: "
                      f"{rows[best]['ids_per_gt'] <= 1.2}), linked "
                      f"{rows[best_l]['linked_ids_per_gt']:.2f} (<= 1.05: "
-                     f"{rows[best_l]['linked_ids_per_gt'] <= 1.05})")
+                     f"{rows[best_l]['linked_ids_per_gt'] <= 1.05}); ID switches per truth "
+                     f"vehicle online {rows[best]['idsw'] / n:.2f}, linked "
+                     f"{rows[best_l]['linked_idsw'] / n:.2f} ({n} vehicles)")
         out.append(f"{scen}: " + "; ".join(parts))
     return out
 

@@ -68,9 +68,14 @@ def read_table(path: str | Path, progress: bool = False
             flush()
     if chunk:
         flush()
-    table = {k: np.concatenate(v) for k, v in parts.items()}
-    order = np.lexsort((table["stamp_ns"], table["ids"]))
-    return {k: v[order] for k, v in table.items()}, np.asarray(grid, np.int64)
+    ids = np.concatenate(parts.pop("ids"))
+    stamps = np.concatenate(parts.pop("stamp_ns"))
+    order = np.lexsort((stamps, ids))
+    table = {"ids": ids[order], "stamp_ns": stamps[order]}
+    del ids, stamps
+    for k in list(parts):       # one column at a time: the run's states are large
+        table[k] = np.concatenate(parts.pop(k))[order]
+    return table, np.asarray(grid, np.int64)
 
 
 def link_bag(tracks: str | Path, out: str | Path, config: LinkConfig | None = None,
@@ -85,7 +90,7 @@ def link_bag(tracks: str | Path, out: str | Path, config: LinkConfig | None = No
     t0 = time.perf_counter()
     table, grid = read_table(tracks, progress)
     t1 = time.perf_counter()
-    result = link_table(table, grid, config, params, smooth)
+    result = link_table(table, grid, config, params, smooth, progress)
     del table
     t2 = time.perf_counter()
     frames = frames_from_table(result.table["stamp_ns"], result.table, at=grid)

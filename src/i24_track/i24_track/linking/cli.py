@@ -36,9 +36,10 @@ def link_config(args: argparse.Namespace) -> LinkConfig:
 def report(prog: str, run: LinkRun, out: Path) -> str:
     """One line saying what a linking run did."""
     r = run.result
+    parts = ", ".join(f"{k} {v:.1f} s" for k, v in r.seconds.items())
     return (f"{prog}: {r.tracklets} tracklets, {len(r.links)} links -> {r.trajectories} "
             f"trajectories ({r.dropped} dropped as too short); read {run.read_s:.1f} s, "
-            f"linked {run.link_s:.1f} s, wrote {run.write_s:.1f} s; wrote {out}")
+            f"linked {run.link_s:.1f} s ({parts}), wrote {run.write_s:.1f} s; wrote {out}")
 
 
 def _cmd_link(argv: Sequence[str] | None) -> int:

@@ -85,6 +85,11 @@ class Links:
     def __len__(self) -> int:
         return len(self.before)
 
+    @classmethod
+    def empty(cls) -> Links:
+        """No links."""
+        return cls(*(np.zeros(0, t) for t in (np.int64, np.int64, np.float64, np.float64)))
+
 
 def candidate_links(tracklets: Tracklets, config: LinkConfig) -> Links:
     """Every link of cost below ``config.max_cost`` (each end against the starts of its
@@ -103,7 +108,7 @@ def candidate_links(tracklets: Tracklets, config: LinkConfig) -> Links:
         after = order[np.repeat(first, count) + offset]
         parts.append(_costed(tracklets, before, after, config))
     if not parts:
-        return Links(*(np.zeros(0, t) for t in (np.int64, np.int64, np.float64, np.float64)))
+        return Links.empty()
     return Links(*(np.concatenate(p) for p in zip(*parts, strict=True)))
 
 

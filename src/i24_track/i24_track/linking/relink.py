@@ -12,11 +12,12 @@ one most of its measured states have.
 
 from __future__ import annotations
 
-import itertools
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
 from i24_msgs_py.arrays import TracksArray, TrackStatus
 from i24_track.kalman import KalmanParams
@@ -42,7 +43,8 @@ class LinkResult:
             sorted by (id, stamp)).
         links: the links chosen.  tracklets: how many tracklets went in.
         trajectories: how many trajectories came out.  dropped: trajectories dropped for
-            ``min_measured``.
+            ``min_measured``.  seconds: time spent finding the ``tracklets``' ends, the
+            ``links``, rebuilding the ``rows`` and smoothing (``smooth``).
     """
 
     table: dict[str, np.ndarray]
@@ -50,11 +52,13 @@ class LinkResult:
     tracklets: int
     trajectories: int
     dropped: int
+    seconds: dict[str, float]
 
 
 def link_table(table: Mapping[str, np.ndarray], grid_ns: np.ndarray,
                config: LinkConfig | None = None, params: KalmanParams | None = None,
-               smooth: bool = True) -> LinkResult:
+               smooth: bool = True, progress: bool = False, link: bool = True
+               ) -> LinkResult:
     """Link a tracks table's tracklets and rebuild it.
 
     Args:
@@ -62,11 +66,21 @@ def link_table(table: Mapping[str, np.ndarray], grid_ns: np.ndarray,
         grid_ns: (S,) int64 the output stamps (a gap is filled at those inside it).
         config: the link costs.  params: the smoother's model (default: the trackers').
         smooth: RTS-smooth every trajectory (else: interpolate the gaps linearly).
+        progress: a progress bar over the smoothing batches.
+        link: False: no links (each tracklet a trajectory; to smooth a run as it is).
     """
     config = config or LinkConfig()
+    clock = [time.perf_counter()]
+
+    def lap() -> float:
+        clock.append(time.perf_counter())
+        return clock[-1] - clock[-2]
+
     tracklets = Tracklets.from_table(table)
-    links = link_tracklets(tracklets, config)
+    seconds = {"tracklets": lap()}
+    links = link_tracklets(tracklets, config) if link else Links.empty()
     root = chain_roots(len(tracklets), links)
+    seconds["links"] = lap()
     cols = _with_gap_rows(table, tracklets, links, root, np.unique(np.asarray(grid_ns)))
     cols = _merge_equal_stamps(cols)
     starts = table_starts(cols["chain"])
@@ -74,36 +88,54 @@ def link_table(table: Mapping[str, np.ndarray], grid_ns: np.ndarray,
     chain_measured = np.add.reduceat(measured.astype(np.int64), starts[:-1]) \
         if len(measured) else np.zeros(0, np.int64)
     state = np.column_stack([cols[k] for k in _STATE]) if len(measured) else np.zeros((0, 6))
+    seconds["rows"] = lap()
     if smooth:
-        state = _smooth_in_batches(cols["stamp_ns"], state, measured, starts, params)
+        state = _smooth_in_batches(cols["stamp_ns"], state, measured, starts, params,
+                                   progress)
     else:
         state = _interpolate_gaps(cols["stamp_ns"], state, cols["gap"])
+    seconds["smooth"] = lap()
     for k, name in enumerate(_STATE):
         cols[name] = state[:, k]
     owner = np.repeat(np.arange(len(starts) - 1), np.diff(starts))
     cols["classes"] = _chain_classes(cols["classes"], measured, owner, len(starts) - 1)[
         owner].astype(np.asarray(table["classes"]).dtype)
     keep_chain = chain_measured >= config.min_measured
-    keep = keep_chain[owner]
+    keep = slice(None) if keep_chain.all() else keep_chain[owner]
     result = {k: np.asarray(cols[k])[keep] for k in (*STATE_COLUMNS, "stamp_ns")}
     result["ids"] = tracklets.ids[cols["chain"]][keep]
+    seconds["rows"] += lap()
     return LinkResult(result, links, len(tracklets), int(keep_chain.sum()),
-                      int((~keep_chain).sum()))
+                      int((~keep_chain).sum()), seconds)
 
 
 def _smooth_in_batches(stamps: np.ndarray, state: np.ndarray, measured: np.ndarray,
-                       starts: np.ndarray, params: KalmanParams | None) -> np.ndarray:
+                       starts: np.ndarray, params: KalmanParams | None,
+                       progress: bool = False) -> np.ndarray:
     """(N, 6) smoothed states, trajectories taken whole in batches of about
-    ``SMOOTH_BATCH_ROWS`` rows."""
+    ``SMOOTH_BATCH_ROWS`` rows, of similar lengths (the smoother loops over the longest
+    trajectory of a batch, so the long ones go together)."""
     out = np.empty_like(state)
-    cut = np.searchsorted(starts, np.arange(SMOOTH_BATCH_ROWS, starts[-1],
-                                            SMOOTH_BATCH_ROWS))
-    bounds = np.unique(np.r_[0, cut, len(starts) - 1])
-    for a, b in itertools.pairwise(bounds):
-        lo, hi = starts[a], starts[b]
-        out[lo:hi] = rts_smooth(stamps[lo:hi], state[lo:hi, :5], measured[lo:hi],
-                                starts[a:b + 1] - lo, state[starts[a:b], 5], params).x
+    lengths = np.diff(starts)
+    order = np.argsort(-lengths, kind="stable")
+    cut = np.searchsorted(np.cumsum(lengths[order]),
+                          np.arange(SMOOTH_BATCH_ROWS, starts[-1], SMOOTH_BATCH_ROWS))
+    batches = np.split(order, np.unique(cut + 1))
+    for batch in tqdm(batches, desc="smoothing", unit="batch", disable=not progress):
+        if not len(batch):
+            continue
+        rows = _rows_of(starts, batch)
+        sub = np.r_[0, np.cumsum(lengths[batch])]
+        out[rows] = rts_smooth(stamps[rows], state[rows, :5], measured[rows], sub,
+                               state[starts[batch], 5], params).x
     return out
+
+
+def _rows_of(starts: np.ndarray, batch: np.ndarray) -> np.ndarray:
+    """The rows of trajectories ``batch``, each in order, one after the other."""
+    lengths = np.diff(starts)[batch]
+    offset = np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    return np.repeat(starts[batch], lengths) + offset
 
 
 def _with_gap_rows(table: Mapping[str, np.ndarray], tracklets: Tracklets, links: Links,
@@ -188,10 +220,10 @@ def _chain_classes(classes: np.ndarray, measured: np.ndarray, owner: np.ndarray,
 
 
 def link_frames(frames: Sequence[TracksArray], config: LinkConfig | None = None,
-                params: KalmanParams | None = None, smooth: bool = True
+                params: KalmanParams | None = None, smooth: bool = True, link: bool = True
                 ) -> tuple[list[TracksArray], LinkResult]:
     """:func:`link_table` on a list of frames (one per stamp); the linked frames on the
     same stamps."""
     grid = np.array([f.stamp_ns for f in frames], np.int64)
-    result = link_table(states_by_track(frames), grid, config, params, smooth)
+    result = link_table(states_by_track(frames), grid, config, params, smooth, link=link)
     return frames_from_table(result.table["stamp_ns"], result.table, at=grid), result

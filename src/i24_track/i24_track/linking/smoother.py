@@ -26,7 +26,6 @@ __all__ = ["SmoothedStates", "rts_smooth"]
 
 _STEP_S = 0.1
 _X, _V = 0, 5
-_SCALARS = np.array([1, 2, 3, 4])     # y, l, w, h: random walks
 
 
 @dataclass(frozen=True)
@@ -53,14 +52,20 @@ class SmoothedStates:
         return p
 
 
-def _step_rows(starts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The trajectories by length (longest first), their first rows in that order, and how
-    many of them are longer than each step index k."""
+def _step_major(starts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows in step-major order: trajectories by length (longest first), then step k
+    of every trajectory longer than k, one after the other.  Returns that order (M,) of
+    row numbers, the trajectory order (T,) and the offsets (K + 1,) of each step's block:
+    block k's trajectories are the first ``off[k + 1] - off[k]`` of block k - 1's, so a
+    step and its predecessors are two slices."""
     lengths = np.diff(starts)
     order = np.argsort(-lengths, kind="stable")
     active = np.searchsorted(-lengths[order], -np.arange(int(lengths.max(initial=0))),
                              side="left")
-    return order, starts[:-1][order], active
+    first = starts[:-1][order]
+    step = np.repeat(np.arange(len(active)), active)
+    within = np.arange(len(step)) - np.repeat(np.cumsum(active) - active, active)
+    return first[within] + step, order, np.r_[0, np.cumsum(active)]
 
 
 def rts_smooth(stamps_ns: np.ndarray, meas: np.ndarray, measured: np.ndarray,
@@ -82,94 +87,94 @@ def rts_smooth(stamps_ns: np.ndarray, meas: np.ndarray, measured: np.ndarray,
     """
     params = params or KalmanParams()
     p0, q, r = (np.asarray(v, np.float64) for v in (params.p0, params.q, params.r))
-    t_s = np.asarray(stamps_ns, np.int64)
-    meas = np.asarray(meas, np.float64)
-    measured = np.asarray(measured, bool)
-    starts = np.asarray(starts, np.int64)
-    n = len(t_s)
+    perm, order, off = _step_major(np.asarray(starts, np.int64))
+    t_s = np.asarray(stamps_ns, np.int64)[perm]
+    z = np.asarray(meas, np.float64)[perm]
+    hit = np.asarray(measured, bool)[perm]
+    n = len(perm)
     xf, varf, xvf = np.zeros((n, STATE_DIM)), np.zeros((n, STATE_DIM)), np.zeros(n)
     xp, varp, xvp = np.zeros((n, STATE_DIM)), np.zeros((n, STATE_DIM)), np.zeros(n)
-    order, first, active = _step_rows(starts)
-    if len(active) == 0:
-        return SmoothedStates(xf, varf, xvf)
-    rows = first[:active[0]]
-    xf[rows, :MEAS_DIM] = meas[rows]
-    xf[rows, _V] = np.asarray(speed0, np.float64)[order][:active[0]]
-    varf[rows] = p0
-    xp[rows], varp[rows] = xf[rows], varf[rows]
-    for k in range(1, len(active)):
-        rows = first[:active[k]] + k
-        _forward(rows, t_s, meas, measured, q, r, (xf, varf, xvf), (xp, varp, xvp))
+    if n:
+        born = slice(0, off[1])
+        xf[born, :MEAS_DIM] = z[born]
+        xf[born, _V] = np.asarray(speed0, np.float64)[order][:off[1]]
+        varf[born] = p0
+        xp[born], varp[born] = xf[born], varf[born]
+    for k in range(1, len(off) - 1):
+        cur, prev = slice(off[k], off[k + 1]), slice(off[k - 1], off[k - 1] + off[k + 1]
+                                                     - off[k])
+        _forward(cur, prev, t_s, z, hit, q, r, (xf, varf, xvf), (xp, varp, xvp))
     xs, vars_, xvs = xf.copy(), varf.copy(), xvf.copy()
-    for k in range(len(active) - 1, 0, -1):
-        rows = first[:active[k]] + k
-        _backward(rows, t_s, (xf, varf, xvf), (xp, varp, xvp), (xs, vars_, xvs))
-    return SmoothedStates(xs, vars_, xvs)
+    for k in range(len(off) - 2, 0, -1):
+        cur, prev = slice(off[k], off[k + 1]), slice(off[k - 1], off[k - 1] + off[k + 1]
+                                                     - off[k])
+        _backward(cur, prev, t_s, (xf, varf, xvf), (xp, varp, xvp), (xs, vars_, xvs))
+    out = [np.empty_like(a) for a in (xs, vars_, xvs)]
+    for dst, src in zip(out, (xs, vars_, xvs), strict=True):
+        dst[perm] = src
+    return SmoothedStates(*out)
 
 
-def _forward(rows: np.ndarray, t_s: np.ndarray, meas: np.ndarray, measured: np.ndarray,
-             q: np.ndarray, r: np.ndarray, filt: tuple[np.ndarray, ...],
-             pred: tuple[np.ndarray, ...]) -> None:
-    """Predict rows from the row before each and update the measured ones."""
+def _forward(cur: slice, prev: slice, t_s: np.ndarray, meas: np.ndarray,
+             measured: np.ndarray, q: np.ndarray, r: np.ndarray,
+             filt: tuple[np.ndarray, ...], pred: tuple[np.ndarray, ...]) -> None:
+    """Predict the rows ``cur`` from their predecessors ``prev`` and update the measured
+    ones."""
     xf, varf, xvf = filt
     xp, varp, xvp = pred
-    prev = rows - 1
-    dt = (t_s[rows] - t_s[prev]) * 1e-9
+    dt = (t_s[cur] - t_s[prev]) * 1e-9
     scale = dt / _STEP_S
-    x = xf[prev].copy()
-    var = varf[prev] + q * scale[:, None]
     a, b, c = varf[prev, _X], xvf[prev], varf[prev, _V]
-    x[:, _X] = x[:, _X] + x[:, _V] * dt
+    x, var = xp[cur], varp[cur]        # views: the prediction is written in place
+    x[:] = xf[prev]
+    x[:, _X] += x[:, _V] * dt
+    var[:] = varf[prev] + q * scale[:, None]
     var[:, _X] = a + 2.0 * b * dt + c * dt * dt + q[_X] * scale
-    xv = b + c * dt
-    xp[rows], varp[rows], xvp[rows] = x, var, xv
-    hit = measured[rows]
-    if hit.any():
-        h = rows[hit]
-        x, var, xv = x[hit], var[hit], xv[hit]
-        resid = meas[h] - x[:, :MEAS_DIM]
-        inv = 1.0 / (var[:, :MEAS_DIM] + r)
-        gain = var[:, :MEAS_DIM] * inv
-        gain_v = xv * inv[:, _X]
-        x[:, :MEAS_DIM] = x[:, :MEAS_DIM] + gain * resid
-        x[:, _V] = x[:, _V] + gain_v * resid[:, _X]
-        var_v = var[:, _V] - gain_v * xv
-        xv = xv * (1.0 - gain[:, _X])
-        var[:, :MEAS_DIM] = var[:, :MEAS_DIM] * (1.0 - gain)
-        var[:, _V] = var_v
-        xf[h], varf[h], xvf[h] = x, var, xv
-    coast = rows[~hit]
-    xf[coast], varf[coast], xvf[coast] = xp[coast], varp[coast], xvp[coast]
+    xvp[cur] = b + c * dt
+    xf[cur], varf[cur], xvf[cur] = x, var, xvp[cur]
+    hit = np.flatnonzero(measured[cur])
+    if not len(hit):
+        return
+    h = hit + cur.start
+    x, var, xv = x[hit], var[hit], xvp[h]
+    resid = meas[h] - x[:, :MEAS_DIM]
+    inv = 1.0 / (var[:, :MEAS_DIM] + r)
+    gain = var[:, :MEAS_DIM] * inv
+    gain_v = xv * inv[:, _X]
+    x[:, :MEAS_DIM] += gain * resid
+    x[:, _V] += gain_v * resid[:, _X]
+    var[:, _V] -= gain_v * xv
+    var[:, :MEAS_DIM] *= 1.0 - gain
+    xf[h], varf[h], xvf[h] = x, var, xv * (1.0 - gain[:, _X])
 
 
-def _backward(rows: np.ndarray, t_s: np.ndarray, filt: tuple[np.ndarray, ...],
+def _backward(cur: slice, prev: slice, t_s: np.ndarray, filt: tuple[np.ndarray, ...],
               pred: tuple[np.ndarray, ...], smooth: tuple[np.ndarray, ...]) -> None:
-    """Smooth each row's predecessor from the row (already smoothed): x_k += C (x_{k+1}^s -
-    x_{k+1}^-), P_k += C (P_{k+1}^s - P_{k+1}^-) C^T, C = P_k F^T (P_{k+1}^-)^-1."""
+    """Smooth the predecessors ``prev`` of the rows ``cur`` (already smoothed): x_k += C
+    (x_{k+1}^s - x_{k+1}^-), P_k += C (P_{k+1}^s - P_{k+1}^-) C^T, C = P_k F^T
+    (P_{k+1}^-)^-1."""
     xf, varf, xvf = filt
     xp, varp, xvp = pred
     xs, vars_, xvs = smooth
-    prev = rows - 1
-    dt = (t_s[rows] - t_s[prev]) * 1e-9
+    dt = (t_s[cur] - t_s[prev]) * 1e-9
     # scalars (y, l, w, h): C = p_k / p_{k+1}^-
-    gain = varf[prev][:, _SCALARS] / varp[rows][:, _SCALARS]
-    d_x = xs[rows][:, _SCALARS] - xp[rows][:, _SCALARS]
-    d_p = vars_[rows][:, _SCALARS] - varp[rows][:, _SCALARS]
-    xs[prev[:, None], _SCALARS] = xf[prev][:, _SCALARS] + gain * d_x
-    vars_[prev[:, None], _SCALARS] = varf[prev][:, _SCALARS] + gain * gain * d_p
+    sc = slice(1, 5)
+    gain = varf[prev, sc] / varp[cur, sc]
+    xs[prev, sc] = xf[prev, sc] + gain * (xs[cur, sc] - xp[cur, sc])
+    vars_[prev, sc] = varf[prev, sc] + gain * gain * (vars_[cur, sc] - varp[cur, sc])
     # (x, v): P F^T = [[a + b dt, b], [b + c dt, c]], times the inverse of the prediction's
     a, b, c = varf[prev, _X], xvf[prev], varf[prev, _V]
-    pa, pb, pc = varp[rows, _X], xvp[rows], varp[rows, _V]
+    pa, pb, pc = varp[cur, _X], xvp[cur], varp[cur, _V]
     det = pa * pc - pb * pb
-    m00, m01, m10, m11 = a + b * dt, b, b + c * dt, c
-    c00 = (m00 * pc - m01 * pb) / det
-    c01 = (m01 * pa - m00 * pb) / det
-    c10 = (m10 * pc - m11 * pb) / det
-    c11 = (m11 * pa - m10 * pb) / det
-    ex, ev = xs[rows, _X] - xp[rows, _X], xs[rows, _V] - xp[rows, _V]
+    m00, m10 = a + b * dt, b + c * dt
+    c00 = (m00 * pc - b * pb) / det
+    c01 = (b * pa - m00 * pb) / det
+    c10 = (m10 * pc - c * pb) / det
+    c11 = (c * pa - m10 * pb) / det
+    ex, ev = xs[cur, _X] - xp[cur, _X], xs[cur, _V] - xp[cur, _V]
     xs[prev, _X] = xf[prev, _X] + c00 * ex + c01 * ev
     xs[prev, _V] = xf[prev, _V] + c10 * ex + c11 * ev
-    da, db, dc = vars_[rows, _X] - pa, xvs[rows] - pb, vars_[rows, _V] - pc
+    da, db, dc = vars_[cur, _X] - pa, xvs[cur] - pb, vars_[cur, _V] - pc
     # C D C^T for symmetric D = [[da, db], [db, dc]]
     t00, t01 = c00 * da + c01 * db, c00 * db + c01 * dc
     t10, t11 = c10 * da + c11 * db, c10 * db + c11 * dc

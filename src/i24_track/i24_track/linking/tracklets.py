@@ -42,7 +42,7 @@ class Tracklets:
         t0, t1: (T,) int64 stamps (ns) of the first and the last measured state.
         head, tail: (T, 6) float64 [x, y, l, w, h, v] at those states (ft, ft/s; the head's
             speed read ``SPEED_SETTLE_ROWS`` measured rows in, or at the tail if sooner).
-        size: (T, 3) float64 median l, w, h of the measured states (ft).
+        size: (T, 3) float64 mean l, w, h of the measured states (ft).
         direction: (T,) int8 (+1 EB, -1 WB).  classes: (T,) int64 the class most measured
             states have.  measured: (T,) int64 measured states.
     """
@@ -72,7 +72,7 @@ class Tracklets:
         """The tracklets of a tracks table sorted by (id, stamp); a tracklet without a
         measured state takes all of its states as measured."""
         starts = table_starts(table["ids"])
-        n_rows, n = len(table["ids"]), len(starts) - 1
+        n = len(starts) - 1
         owner = np.repeat(np.arange(n), np.diff(starts))
         measured = np.asarray(table["status"]) == TrackStatus.CONFIRMED
         count = np.bincount(owner[measured], minlength=n)
@@ -82,33 +82,24 @@ class Tracklets:
         first = np.r_[0, np.cumsum(count)[:-1]]      # index into rows of each first one
         head_at = rows[first + np.minimum(SPEED_SETTLE_ROWS, count - 1)]
         head, tail = rows[first], rows[first + count - 1]
-        state = np.column_stack([np.asarray(table[k], np.float64) for k in
-                                 ("x", "y", "length", "width", "height", "speed")]) \
-            if n_rows else np.zeros((0, 6))
-        head_state = state[head].copy()
-        head_state[:, 5] = state[head_at, 5]
-        size = _median_sizes(state[rows, 2:5], count)
+        names = ("x", "y", "length", "width", "height", "speed")
+
+        def at(index: np.ndarray) -> np.ndarray:    # (T, 6) states of one row each
+            return np.column_stack([np.asarray(table[k], np.float64)[index] for k in names]) \
+                if n else np.zeros((0, 6))
+
+        head_state = at(head)
+        head_state[:, 5] = np.asarray(table["speed"], np.float64)[head_at]
+        owner_m = owner[rows]
+        size = np.column_stack([np.bincount(owner_m, np.asarray(table[k])[rows], minlength=n)
+                                for k in ("length", "width", "height")]) / \
+            np.maximum(count, 1)[:, None]
         cls_ = np.asarray(table["classes"], np.int64)
-        votes = np.zeros((n, int(cls_.max(initial=0)) + 1), np.int64)
-        np.add.at(votes, (owner[rows], cls_[rows]), 1)
+        k = int(cls_.max(initial=0)) + 1
+        votes = np.bincount(owner_m * k + cls_[rows], minlength=n * k).reshape(n, k)
         stamps = np.asarray(table["stamp_ns"], np.int64)
         return cls(ids=np.asarray(table["ids"])[starts[:-1]], starts=starts,
-                   t0=stamps[head], t1=stamps[tail], head=head_state, tail=state[tail],
-                   size=size, direction=np.asarray(table["direction"], np.int8)[starts[:-1]],
+                   t0=stamps[head], t1=stamps[tail], head=head_state, tail=at(tail),
+                   size=size.reshape(n, 3), direction=np.asarray(table["direction"],
+                                                                 np.int8)[starts[:-1]],
                    classes=votes.argmax(axis=1), measured=count)
-
-
-def _median_sizes(sizes: np.ndarray, count: np.ndarray) -> np.ndarray:
-    """(T, 3) per-run medians of ``sizes`` (M, 3), runs of ``count`` (T,) rows in order."""
-    owner = np.repeat(np.arange(len(count)), count)
-    out = np.zeros((len(count), 3))
-    if not len(owner):
-        return out
-    first = np.r_[0, np.cumsum(count)[:-1]]
-    for k in range(3):
-        order = np.lexsort((sizes[:, k], owner))
-        ranked = sizes[order, k]
-        lo = first + (count - 1) // 2
-        hi = first + count // 2
-        out[:, k] = 0.5 * (ranked[lo] + ranked[hi])
-    return out

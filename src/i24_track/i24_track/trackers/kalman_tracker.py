@@ -6,9 +6,10 @@ the association policies named by :class:`~i24_track.trackers.config.TrackerConf
 Each :meth:`KalmanTracker.update` runs ``fuse`` (drop bad boxes, state-space NMS),
 ``predict`` (every track to the step's first box stamp), the cascade's ``match``
 (ByteTrack's stages, one stage, or the Oracle's truth), ``apply`` (each matched track
-predicted on to its box's stamp and updated), the cascade's ``births`` and ``spawn``,
-``predict`` (everyone to the step's stamp) and ``prune``, the way the seed's baseline code
-shares one Kalman tracker and swaps only the association.
+predicted on to its box's stamp and updated), ``coast`` (unmatched tracks take on their
+lane's speed), the cascade's ``births`` and ``spawn``, ``predict`` (everyone to the step's
+stamp) and ``prune``, the way the seed's baseline code shares one Kalman tracker and swaps
+only the association.
 """
 
 from __future__ import annotations
@@ -167,6 +168,29 @@ class KalmanTracker:
         tab.conf[t] = b.confidences[d]
         self._record(t)
 
+    def coast(self, matched: np.ndarray) -> None:
+        """Confirmed tracks not in ``matched`` (this step's updated rows) move their speed
+        ``coast_speed_blend`` of the way to their lane's (:func:`births.speed_prior` of the
+        matched confirmed tracks within ``coast_speed_radius_ft``); without such tracks
+        near, a speed stays.  Only the mean moves (the covariance is the filter's)."""
+        blend = self.config.coast_speed_blend
+        tab = self.tracks
+        if blend <= 0 or not self._kalman_motion or len(matched) == len(tab):
+            return
+        updated = np.zeros(len(tab), bool)
+        updated[matched] = True
+        confirmed = tab.hits >= self.config.min_hits
+        coasting, moving = np.flatnonzero(confirmed & ~updated), np.flatnonzero(
+            confirmed & updated)
+        if len(coasting) == 0 or len(moving) == 0:
+            return
+        lane = births.speed_prior(self._footprints(coasting), self._footprints(moving),
+                                  tab.x[moving, 5], self.config.coast_speed_radius_ft,
+                                  np.nan)
+        near = np.isfinite(lane)
+        rows = coasting[near]
+        tab.x[rows, 5] += blend * (lane[near] - tab.x[rows, 5])
+
     def spawn(self, step: Step, dets: np.ndarray, ids: np.ndarray | None = None) -> None:
         """New tracks (tentative until ``min_hits``) from boxes ``dets``, with ``ids`` or
         the next ones of the id source."""
@@ -234,6 +258,7 @@ class KalmanTracker:
         self.predict(int(step.box_stamps_ns.min()) if len(step) else stamp)
         matching = self.match(step)
         self.apply(matching.tracks, matching.boxes, step)
+        self.coast(matching.tracks)
         self.spawn(step, *self.cascade.births(self, step, matching))
         self.predict(stamp)
         self.prune(stamp)
