@@ -124,6 +124,7 @@ def step_track(cal: Calibration) -> None:
     from i24_msgs_py.topics import TRACKS_TOPIC
     from i24_track.batch import roadway_steps, run_tracker
     from i24_track.evaluate import score_tracks
+    from i24_track.linking.relink import link_frames
     from i24_track.trackers import TRACKER_NAMES, make_tracker
     from i24_track.trajectories import to_frames
 
@@ -147,6 +148,10 @@ def step_track(cal: Calibration) -> None:
                 writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
         scores = score_tracks(truth, tracks, covered)   # the seed's protocol, as i24-eval
         print(f"  {name:<14} {scores.row()}  ({rate:,.0f} boxes/s, {len(trajectories)} tracks)")
+        if name == "bytetrack_l2":   # and offline, linked and smoothed (i24-track --link)
+            linked, result = link_frames(tracks)
+            print(f"  {'  + link':<14} {score_tracks(truth, linked, covered).row()}  "
+                  f"({len(result.links)} links, {result.trajectories} trajectories)")
 
 
 def _plot(points: np.ndarray, truth: dict, path: Path) -> None:

@@ -36,7 +36,7 @@ def test_track_then_eval(default_run: ScenarioRun, tmp_path: Path) -> None:
                   tmp_path / "s.json", "--plots", tmp_path / "plots", "--why")
     assert result.returncode == 0, result.stderr
     scores = json.loads((tmp_path / "s.json").read_text())
-    assert abs(scores["hota"] - 0.5169) < 0.02  # the pinned SORT score, through the CLIs
+    assert abs(scores["hota"] - 0.5187) < 0.02  # the pinned SORT score, through the CLIs
     assert scores["x_error_ft"] < 5.0
     for name in ("time_space.png", "errors.png", "why.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 20_000

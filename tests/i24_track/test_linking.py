@@ -153,7 +153,7 @@ def test_cli_links_a_bag_and_refuses_bad_input(tmp_path: Path,
 
 
 #: ByteTrack-L2 on the default scenario (seed 0): (HOTA online, HOTA linked, IDs/GT linked)
-LINK_PIN = (0.5182, 0.6199, 1.146)
+LINK_PIN = (0.5183, 0.6209, 1.143)
 
 
 def test_linking_pin_on_the_default_scenario(default_run: ScenarioRun) -> None:

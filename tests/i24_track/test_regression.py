@@ -7,7 +7,7 @@ hand-offs (seed, Sec. 5); its overlap stage (a box the gate rejects but whose fo
 overlaps the track's by more than the NMS threshold) recovers most of that: HOTA 0.469 ->
 0.511, level with SORT / KIOU (0.0007 below) and above them on MOTA and IDF1.  Coasting
 tracks that slow with their lane (``coast_speed_blend``, #19) lift every Kalman tracker:
-ByteTrack-L2 0.5109 -> 0.5182, now 0.0013 above SORT / KIOU (0.5116 -> 0.5169).  On the
+ByteTrack-L2 0.5109 -> 0.5183, SORT / KIOU 0.5116 -> 0.5187 (level: 0.0004 apart).  On the
 shipped RetinaNet's detections of the same frames it is above them (bench_trackers_model.py).
 """
 
@@ -25,12 +25,12 @@ from .conftest import ScenarioRun
 #: (HOTA, MOTA, IDF1) on the default scenario, seed 0, frames not rendered; one median
 #: size per track (the seed's protocol, as ``i24-eval``).
 PINS = {
-    "sort": (0.5169, 0.8892, 0.7627),
+    "sort": (0.5187, 0.8901, 0.7668),
     "iout": (0.2814, 0.6360, 0.3797),
-    "kiou": (0.5169, 0.8892, 0.7627),
-    "bytetrack_l2": (0.5182, 0.8895, 0.7734),
-    "bytetrack_iou": (0.5200, 0.8928, 0.7720),
-    "oracle": (0.6316, 0.9764, 0.9881),
+    "kiou": (0.5187, 0.8901, 0.7668),
+    "bytetrack_l2": (0.5183, 0.8904, 0.7742),
+    "bytetrack_iou": (0.5213, 0.8934, 0.7760),
+    "oracle": (0.6320, 0.9763, 0.9881),
 }
 TOLERANCE = 0.02
 
@@ -63,7 +63,7 @@ def test_bytetrack_l2_against_the_iou_trackers(scores: dict[str, TrackScores]) -
     assert l2.hota > scores["iout"].hota
     for name in ("sort", "kiou", "iout"):
         assert l2.mota >= scores[name].mota and l2.idf1 >= scores[name].idf1, name
-        # HOTA: level or above (0.5182 vs 0.5169); fails if ByteTrack-L2 falls behind
+        # HOTA: level (0.5183 vs 0.5187); fails if ByteTrack-L2 falls behind
         assert l2.hota >= scores[name].hota - 0.005, name
 
 

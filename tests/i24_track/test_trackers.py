@@ -149,6 +149,26 @@ def test_track_ends_after_t_max() -> None:
     assert len(trk.current(7 * S)) == 0 and len(trk.finish()) == 1
 
 
+@pytest.mark.parametrize("blend", [0.0, 0.3])
+def test_a_coasting_track_slows_with_its_lane(blend: float) -> None:
+    """Two cars 60 ft apart in one lane at 100 ft/s; the lane stops (the leader's boxes
+    stand still) while the follower goes unseen: its speed moves ``blend`` of the way to
+    the leader's each step, so it coasts into the queue instead of through it."""
+    trk = make_tracker("sort", coast_speed_blend=blend, min_length=1)
+    for k in range(10):
+        trk.update(boxes(k * S, [200.0 + 10.0 * k, 140.0 + 10.0 * k], [6.0, 6.0],
+                         [0.9, 0.9]))
+    for k in range(10, 16):                    # the leader stops; the follower is missed
+        trk.update(boxes(k * S, [290.0], [6.0], [0.9]))
+    speeds = dict(zip(trk.track_ids.tolist(), trk.tracks.x[:, 5].tolist(), strict=True))
+    leader, follower = speeds[0], speeds[1]
+    if blend == 0:
+        assert follower == pytest.approx(100.0, abs=2.0)    # runs on at its last speed
+    else:
+        assert leader < 60.0 and follower < 0.5 * 100.0 + 0.5 * leader
+        assert follower == pytest.approx(leader + (100.0 - leader) * 0.7 ** 6, abs=15.0)
+
+
 def test_min_length_filters_short_tracks() -> None:
     trk = make_tracker("bytetrack_iou")  # min_length 10 (the authors' setting)
     for k in range(5):

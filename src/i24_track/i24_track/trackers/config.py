@@ -53,10 +53,11 @@ class TrackerConfig:
             vehicle, for boxes the L2 gate rejects (a drifted camera at a hand-off).
         coast_speed_blend: each step, a confirmed track left unmatched moves its speed
             this fraction of the way to the mean speed of the tracks matched in the step
-            in its lane (else its direction) within ``coast_speed_radius_ft``: in a queue
+            in its lane (else its direction) in the bins of ``coast_speed_radius_ft``
+            around it (:func:`~i24_track.trackers.traffic.lane_speed`): in a queue
             traffic slows together, so a coasting track slows with it instead of running
             on at its last speed (0 disables; kalman motion only).
-        coast_speed_radius_ft: how far along the road those tracks may be (ft).
+        coast_speed_radius_ft: the bins' length along the road (ft).
     """
 
     name: str = "bytetrack_l2"
@@ -83,8 +84,8 @@ class TrackerConfig:
     overlap_match: bool = setting(True, doc="byte: last stage by overlap")
     coast_speed_blend: float = setting(0.3, ge=0, le=1, doc="a coasting track's speed moves "
                                        "this far to its lane's each step (0: off)")
-    coast_speed_radius_ft: float = setting(150.0, gt=0, doc="the lane's tracks within this "
-                                           "(ft)")
+    coast_speed_radius_ft: float = setting(150.0, gt=0, doc="the lane's tracks in bins of "
+                                           "this length (ft)")
 
     def __post_init__(self) -> None:
         where = f"tracker {self.name}: "

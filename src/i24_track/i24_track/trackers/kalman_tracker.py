@@ -24,7 +24,7 @@ from i24_msgs_py.errors import I24Error
 from i24_track.kalman import KalmanFilter, KalmanParams
 from i24_track.nms import nms
 from i24_track.step import Step
-from i24_track.trackers import births
+from i24_track.trackers import births, traffic
 from i24_track.trackers.cascades import Cascade, Matching, box_footprints
 from i24_track.trackers.config import TrackerConfig
 from i24_track.trackers.policies import CASCADES, COSTS, SOLVERS, CostFn
@@ -170,8 +170,8 @@ class KalmanTracker:
 
     def coast(self, matched: np.ndarray) -> None:
         """Confirmed tracks not in ``matched`` (this step's updated rows) move their speed
-        ``coast_speed_blend`` of the way to their lane's (:func:`births.speed_prior` of the
-        matched confirmed tracks within ``coast_speed_radius_ft``); without such tracks
+        ``coast_speed_blend`` of the way to their lane's (:func:`traffic.lane_speed` of the
+        matched confirmed tracks, bins of ``coast_speed_radius_ft``); without such tracks
         near, a speed stays.  Only the mean moves (the covariance is the filter's)."""
         blend = self.config.coast_speed_blend
         tab = self.tracks
@@ -184,9 +184,8 @@ class KalmanTracker:
             confirmed & updated)
         if len(coasting) == 0 or len(moving) == 0:
             return
-        lane = births.speed_prior(self._footprints(coasting), self._footprints(moving),
-                                  tab.x[moving, 5], self.config.coast_speed_radius_ft,
-                                  np.nan)
+        lane = traffic.lane_speed(self._footprints(coasting), self._footprints(moving),
+                                  tab.x[moving, 5], self.config.coast_speed_radius_ft)
         near = np.isfinite(lane)
         rows = coasting[near]
         tab.x[rows, 5] += blend * (lane[near] - tab.x[rows, 5])
