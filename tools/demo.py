@@ -50,7 +50,9 @@ def step_generate() -> None:
 
 
 def step_graph(cameras: list[str]) -> None:
-    """The streaming graph as separate processes, fed the scenario's frames at 1x."""
+    """The streaming graph as separate processes, fed the scenario's frames at 1x (composed
+    in one process, its 12 detectors' image decoding shares one core: 28 of 7,200 box
+    messages reached the tracker too late, where separate processes drop none)."""
     rec = OUT / "graph_tracks"
     shutil.rmtree(rec, ignore_errors=True)
     graph = subprocess.Popen([str(BIN / "i24-launch"), str(ROOT / "launch" / "graph.launch.yaml"),
@@ -148,6 +150,10 @@ def step_track(cal: Calibration) -> None:
                 writer.write(TRACKS_TOPIC, frame.stamp_ns, frame)
         scores = score_tracks(truth, tracks, covered)   # the seed's protocol, as i24-eval
         print(f"  {name:<14} {scores.row()}  ({rate:,.0f} boxes/s, {len(trajectories)} tracks)")
+        if name == "bytetrack_l2":   # and offline, linked and smoothed (i24-track --link)
+            linked, result = link_frames(tracks)
+            print(f"  {'  + link':<14} {score_tracks(truth, linked, covered).row()}  "
+                  f"({len(result.links)} links, {result.trajectories} trajectories)")
         if name == "bytetrack_l2":   # and offline, linked and smoothed (i24-track --link)
             linked, result = link_frames(tracks)
             print(f"  {'  + link':<14} {score_tracks(truth, linked, covered).row()}  "

@@ -133,7 +133,7 @@ def test_compose_runs_the_graph_in_one_process(sample_bag: Path, tmp_path: Path,
     graph = _launch(sample_bag, out, "--compose")
     assert graph.stdout is not None
     line = graph.stdout.readline()
-    assert "7 nodes in-process, 1 processes" in line
+    assert "7 nodes up in-process, 1 processes" in line
     try:
         time.sleep(8.0)  # discovery in one process
         assert _play(sample_bag).returncode == 0

@@ -210,8 +210,8 @@ def _compose(specs: Sequence[NodeSpec], executor_name: str) -> int:
                     executor.add_node(node)
             for spec in others:
                 launcher.start(spec)
-        print(f"i24-launch --compose: {len(nodes)} nodes in-process, {len(others)} processes",
-              flush=True)
+        print(f"i24-launch --compose: {len(nodes)} nodes up in-process, {len(others)} "
+              "processes", flush=True)   # "nodes up", as the launcher's ready line
         while not stop.requested:
             executor.spin_once(timeout_sec=0.05)
             launcher.check()

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from i24_msgs_py.settings import check_settings, setting
+from i24_track.iou import expand_ranges
 from i24_track.linking.tracklets import Tracklets
 from i24_track.sparse_matching import max_weight_matching
 
@@ -102,10 +103,8 @@ def candidate_links(tracklets: Tracklets, config: LinkConfig) -> Links:
         d, t1 = tracklets.direction[a], tracklets.t1[a]
         first = _search(key_dir, key_t0, d, t1 - int(config.max_overlap_s * _NS), "left")
         last = _search(key_dir, key_t0, d, t1 + int(config.max_gap_s * _NS), "right")
-        count = last - first
-        before = np.repeat(a, count)
-        offset = np.arange(len(before)) - np.repeat(np.cumsum(count) - count, count)
-        after = order[np.repeat(first, count) + offset]
+        owner, at = expand_ranges(first, last - first)
+        before, after = a[owner], order[at]
         parts.append(_costed(tracklets, before, after, config))
     if not parts:
         return Links.empty()

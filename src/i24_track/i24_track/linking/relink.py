@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from i24_msgs_py.arrays import TracksArray, TrackStatus
+from i24_track.iou import expand_ranges
 from i24_track.kalman import KalmanParams
 from i24_track.linking.linker import LinkConfig, Links, chain_roots, link_tracklets
 from i24_track.linking.smoother import rts_smooth
@@ -124,18 +125,11 @@ def _smooth_in_batches(stamps: np.ndarray, state: np.ndarray, measured: np.ndarr
     for batch in tqdm(batches, desc="smoothing", unit="batch", disable=not progress):
         if not len(batch):
             continue
-        rows = _rows_of(starts, batch)
+        _, rows = expand_ranges(starts[batch], lengths[batch])
         sub = np.r_[0, np.cumsum(lengths[batch])]
         out[rows] = rts_smooth(stamps[rows], state[rows, :5], measured[rows], sub,
                                state[starts[batch], 5], params).x
     return out
-
-
-def _rows_of(starts: np.ndarray, batch: np.ndarray) -> np.ndarray:
-    """The rows of trajectories ``batch``, each in order, one after the other."""
-    lengths = np.diff(starts)[batch]
-    offset = np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
-    return np.repeat(starts[batch], lengths) + offset
 
 
 def _with_gap_rows(table: Mapping[str, np.ndarray], tracklets: Tracklets, links: Links,
@@ -153,10 +147,7 @@ def _with_gap_rows(table: Mapping[str, np.ndarray], tracklets: Tracklets, links:
         if len(links) else np.zeros(0, np.int64)
     lo = np.searchsorted(grid, end_ns, side="right")
     hi = np.maximum(np.searchsorted(grid, start_ns, side="left"), lo)
-    count = hi - lo
-    link = np.repeat(np.arange(len(links)), count)
-    at = np.repeat(lo, count) + np.arange(len(link)) - np.repeat(np.cumsum(count) - count,
-                                                                 count)
+    link, at = expand_ranges(lo, hi - lo)
     last_row = tracklets.starts[1:][links.before] - 1 if len(links) else np.zeros(0, np.int64)
     gap = {k: v[last_row[link]] for k, v in cols.items()}   # carries id, direction, ...
     gap["stamp_ns"] = grid[at].astype(np.int64)
