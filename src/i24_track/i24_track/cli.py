@@ -29,6 +29,7 @@ from i24_msgs_py.errors import I24Error
 from i24_msgs_py.time_space import TimeSpaceRaster
 from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, TRUTH_TOPIC
 from i24_track.batch import (
+    TrackRun,
     has_roadway_detections,
     stream_roadway_detection_steps,
     stream_roadway_steps,
@@ -43,14 +44,15 @@ from i24_track.eval_inputs import (
     write_source,
 )
 from i24_track.eval_stream import stream_frames
-from i24_track.linking.bags import link_bag
+from i24_track.linking.bags import LinkRun, link_bag
 from i24_track.linking.cli import add_link_arguments, link_config, report
+from i24_track.linking.linker import LinkConfig
 from i24_track.plots import error_plot, time_space_plot, why_plot
 from i24_track.projection import ProjectionStats
 from i24_track.scored_pairs import first_state_stamp
 from i24_track.scoring import ScoreOptions, score_bags
 from i24_track.step import Step
-from i24_track.trackers import TRACKER_NAMES, make_tracker
+from i24_track.trackers import TRACKER_NAMES, KalmanTracker, make_tracker
 from i24_track.why import CAUSES, CameraEdges, explain_switches
 
 __all__ = ["main_bench", "main_eval", "main_track"]
@@ -161,30 +163,38 @@ def _cmd_track(argv: Sequence[str] | None) -> int:
                    progress=not args.quiet, strict=args.strict, stats=stats)
     truth = load_truth(args.bag) if args.tracker == "oracle" else None
     tracker = make_tracker(args.tracker, truth=truth, class_sizes=_class_sizes(cal))
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    online = Path(tempfile.mkdtemp(prefix=f".{args.out.name}.", dir=args.out.parent)) \
-        / "online" if linking else args.out
-    try:
-        run = track_to_bags({args.tracker: tracker}, steps,
-                            {args.tracker: online}, progress=not args.quiet,
-                            rasters=rasters)[args.tracker]
-        write_source(online, args.bag, {"tracker": args.tracker})
-        if linking:
-            linked = link_bag(online, args.out, linking, smooth=not args.no_smooth,
-                              progress=not args.quiet)
-    finally:
-        if linking:
-            shutil.rmtree(online.parent, ignore_errors=True)
+    run, linked = _track_and_link(args, tracker, steps, rasters, linking)
     print(f"i24-track: {args.tracker}: {run.boxes} boxes ({stats.dropped or 'none'} dropped "
           f"in projection) -> {run.ids} tracks in {run.seconds:.1f} s "
           f"({run.boxes_per_s:,.0f} boxes/s in the tracker)"
           + ("" if linking else f"; wrote {args.out}"))
-    if linking:
+    if linked is not None:
         print(report("i24-track --link", linked, args.out))
     if args.plots:
         for path in _save_rasters(rasters, args.plots, args.bag.name):
             print(f"plot: {path}")
     return 0
+
+
+def _track_and_link(args: argparse.Namespace, tracker: KalmanTracker, steps: Iterator[Step],
+                    rasters: dict[str, TimeSpaceRaster], linking: LinkConfig | None
+                    ) -> tuple[TrackRun, LinkRun | None]:
+    """Track into ``args.out``, or with ``linking`` into a temporary bag beside it that is
+    then linked into ``args.out`` (and removed)."""
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    online = Path(tempfile.mkdtemp(prefix=f".{args.out.name}.", dir=args.out.parent)) \
+        / "online" if linking else args.out
+    try:
+        run = track_to_bags({args.tracker: tracker}, steps, {args.tracker: online},
+                            progress=not args.quiet, rasters=rasters)[args.tracker]
+        write_source(online, args.bag, {"tracker": args.tracker})
+        if linking is None:
+            return run, None
+        return run, link_bag(online, args.out, linking, smooth=not args.no_smooth,
+                             progress=not args.quiet)
+    finally:
+        if linking:
+            shutil.rmtree(online.parent, ignore_errors=True)
 
 
 def _eval_parser() -> argparse.ArgumentParser:
