@@ -146,7 +146,7 @@ def checks(results: dict[str, dict[str, dict[str, float]]], trackers: list[str])
 def plot(results: dict[str, dict[str, dict[str, float]]], trackers: list[str], path: Path
          ) -> None:
     scen = list(results)
-    fig, ax = plt.subplots(figsize=(10, 4))
+    fig, ax = plt.subplots(figsize=(12, 4))
     width = 0.8 / (2 * len(trackers))
     for k, name in enumerate(trackers):
         on = [results[s][name]["hota"] / results[s]["oracle"]["hota"] for s in scen]
@@ -160,7 +160,7 @@ def plot(results: dict[str, dict[str, dict[str, float]]], trackers: list[str], p
     ax.set_ylim(0.6, 1.05)
     ax.set_ylabel("HOTA / Oracle HOTA")
     ax.set_title("issue #19 evaluation set: online and linked (dashed 0.95, dotted 0.90)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
