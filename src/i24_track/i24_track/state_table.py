@@ -14,19 +14,25 @@ import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
 
-__all__ = ["STATE_COLUMNS", "frames_from_table", "states_by_track"]
+__all__ = ["STATE_COLUMNS", "frame_columns", "frames_from_table", "states_by_track"]
 
 #: the per-state columns of a TracksArray (every field but ``stamp_ns``)
 STATE_COLUMNS = tuple(f.name for f in fields(TracksArray) if f.name != "stamp_ns")
 
 
-def states_by_track(frames: Sequence[TracksArray]) -> dict[str, np.ndarray]:
+def frame_columns(frames: Sequence[TracksArray]) -> dict[str, np.ndarray]:
     """Every state of ``frames`` as columns :data:`STATE_COLUMNS` plus ``stamp_ns`` (int64),
-    sorted by (id, stamp)."""
+    in the frames' order."""
     cols = {name: np.concatenate([getattr(t, name) for t in frames] or [np.zeros(0)])
             for name in STATE_COLUMNS}
     cols["stamp_ns"] = np.concatenate([np.full(len(t), t.stamp_ns, np.int64) for t in frames]
                                       or [np.zeros(0, np.int64)])
+    return cols
+
+
+def states_by_track(frames: Sequence[TracksArray]) -> dict[str, np.ndarray]:
+    """:func:`frame_columns` sorted by (id, stamp)."""
+    cols = frame_columns(frames)
     order = np.lexsort((cols["stamp_ns"], cols["ids"]))
     return {k: v[order] for k, v in cols.items()}
 

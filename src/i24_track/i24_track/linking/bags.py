@@ -25,7 +25,7 @@ from i24_track.eval_stream import stream_frames
 from i24_track.kalman import KalmanParams
 from i24_track.linking.linker import LinkConfig
 from i24_track.linking.relink import LinkResult, link_table
-from i24_track.state_table import STATE_COLUMNS, frames_from_table
+from i24_track.state_table import STATE_COLUMNS, frame_columns, frames_from_table
 
 __all__ = ["LinkRun", "link_bag", "read_table"]
 
@@ -54,10 +54,8 @@ def read_table(path: str | Path, progress: bool = False
     grid: list[int] = []
 
     def flush() -> None:
-        for k in STATE_COLUMNS:
-            parts[k].append(np.concatenate([getattr(f, k) for f in chunk]))
-        parts["stamp_ns"].append(np.concatenate([np.full(len(f), f.stamp_ns, np.int64)
-                                                 for f in chunk]))
+        for k, v in frame_columns(chunk).items():
+            parts[k].append(v)
         chunk.clear()
 
     for frame in tqdm(stream_frames(path, TRACKS_TOPIC), total=total, desc="reading",

@@ -24,7 +24,7 @@ from i24_track.iou import expand_ranges
 from i24_track.kalman import KalmanParams
 from i24_track.linking.linker import LinkConfig, Links, chain_roots, link_tracklets
 from i24_track.linking.smoother import rts_smooth
-from i24_track.linking.tracklets import Tracklets, table_starts
+from i24_track.linking.tracklets import Tracklets, majority_class, table_starts
 from i24_track.state_table import STATE_COLUMNS, frames_from_table, states_by_track
 
 __all__ = ["LinkResult", "link_frames", "link_table"]
@@ -99,8 +99,10 @@ def link_table(table: Mapping[str, np.ndarray], grid_ns: np.ndarray,
     for k, name in enumerate(_STATE):
         cols[name] = state[:, k]
     owner = np.repeat(np.arange(len(starts) - 1), np.diff(starts))
-    cols["classes"] = _chain_classes(cols["classes"], measured, owner, len(starts) - 1)[
-        owner].astype(np.asarray(table["classes"]).dtype)
+    # a chain's class: the one most of its measured rows have (else of all its rows)
+    cols["classes"] = majority_class(cols["classes"], owner, len(starts) - 1,
+                                     measured + 1e-6)[owner].astype(
+        np.asarray(table["classes"]).dtype)
     keep_chain = chain_measured >= config.min_measured
     keep = slice(None) if keep_chain.all() else keep_chain[owner]
     result = {k: np.asarray(cols[k])[keep] for k in (*STATE_COLUMNS, "stamp_ns")}
@@ -199,15 +201,6 @@ def _interpolate_gaps(stamps: np.ndarray, state: np.ndarray, gap: np.ndarray
     w = (stamps[rows] - stamps[before]) / (stamps[after] - stamps[before])
     out[rows] = state[before] + w[:, None] * (state[after] - state[before])
     return out
-
-
-def _chain_classes(classes: np.ndarray, measured: np.ndarray, owner: np.ndarray,
-                   n: int) -> np.ndarray:
-    """(n,) each chain's class: the one most of its measured rows have (else its rows)."""
-    cls = np.asarray(classes, np.int64)
-    k = int(cls.max(initial=0)) + 1
-    votes = np.bincount(owner * k + cls, measured + 1e-6, minlength=n * k).reshape(n, k)
-    return votes.argmax(axis=1)
 
 
 def link_frames(frames: Sequence[TracksArray], config: LinkConfig | None = None,

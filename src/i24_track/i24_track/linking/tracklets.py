@@ -16,7 +16,7 @@ import numpy as np
 
 from i24_msgs_py.arrays import TrackStatus
 
-__all__ = ["SPEED_SETTLE_ROWS", "Tracklets", "table_starts"]
+__all__ = ["SPEED_SETTLE_ROWS", "Tracklets", "majority_class", "table_starts"]
 
 #: A tracklet's start speed is read this many measured rows after its birth (the birth's
 #: is only the tracker's prior).
@@ -29,6 +29,16 @@ def table_starts(ids: np.ndarray) -> np.ndarray:
     if not len(ids):
         return np.zeros(1, np.int64)
     return np.r_[0, np.flatnonzero(ids[1:] != ids[:-1]) + 1, len(ids)].astype(np.int64)
+
+
+def majority_class(classes: np.ndarray, owner: np.ndarray, n: int,
+                   weight: np.ndarray | None = None) -> np.ndarray:
+    """(n,) for each of n groups the class most of its rows have (``classes``, ``owner``
+    (M,): each row's class and group; ``weight`` (M,): each row's vote, default 1)."""
+    cls = np.asarray(classes, np.int64)
+    k = int(cls.max(initial=0)) + 1
+    votes = np.bincount(np.asarray(owner, np.int64) * k + cls, weight, minlength=n * k)
+    return votes.reshape(n, k).argmax(axis=1)
 
 
 @dataclass(frozen=True)
@@ -94,12 +104,10 @@ class Tracklets:
         size = np.column_stack([np.bincount(owner_m, np.asarray(table[k])[rows], minlength=n)
                                 for k in ("length", "width", "height")]) / \
             np.maximum(count, 1)[:, None]
-        cls_ = np.asarray(table["classes"], np.int64)
-        k = int(cls_.max(initial=0)) + 1
-        votes = np.bincount(owner_m * k + cls_[rows], minlength=n * k).reshape(n, k)
         stamps = np.asarray(table["stamp_ns"], np.int64)
         return cls(ids=np.asarray(table["ids"])[starts[:-1]], starts=starts,
                    t0=stamps[head], t1=stamps[tail], head=head_state, tail=at(tail),
                    size=size.reshape(n, 3), direction=np.asarray(table["direction"],
                                                                  np.int8)[starts[:-1]],
-                   classes=votes.argmax(axis=1), measured=count)
+                   classes=majority_class(np.asarray(table["classes"])[rows], owner_m, n),
+                   measured=count)
