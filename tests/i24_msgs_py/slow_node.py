@@ -19,6 +19,12 @@ class SlowNode(Node):
         print("constructing", flush=True)
         if slow_construction:
             time.sleep(600)
+        # said from the executor's first turn: a signal after it finds the node spinning,
+        # not still in run_node's start-up (executor construction)
+        self._spun = self.create_timer(0.01, self._say_spinning)
+
+    def _say_spinning(self) -> None:
+        self._spun.cancel()
         print("spinning", flush=True)
 
 
