@@ -245,3 +245,23 @@ def test_i24_bag_reindex_cli(tmp_path: Path, frames: list,
     assert bag_main(["reindex", str(empty)]) == 2
     assert "not an MCAP file" in capsys.readouterr().err
     assert [p.name for p in empty.iterdir()] == ["x.mcap"]   # left as it was
+
+
+def test_a_file_that_grows_while_read_is_read_up_to_its_size_at_open(bag: Path,
+                                                                     tmp_path: Path,
+                                                                     frames: list) -> None:
+    """A recorder appends while a reader reads (i24-bag info on a live bag): what it writes
+    after the open is not read, whole records included, and is not an error."""
+    data = (bag / "good.mcap").read_bytes()
+    offsets = _chunk_offsets(data)
+    live = tmp_path / "live.mcap"
+    live.write_bytes(data[:offsets[2]])                 # two whole chunks so far
+    stream = McapStream(live)
+    records = iter(stream)
+    first = next(records)                               # the size is taken at the open
+    with live.open("ab") as f:
+        f.write(data[offsets[2]:offsets[3]])            # the third chunk, after the open
+    rest = list(records)
+    logged = [r.log_time for r in [first, *rest] if hasattr(r, "log_time")]
+    assert logged == [a.stamp_ns for a in frames[:2 * PER_CHUNK]]
+    assert stream.truncated is not None and "before the footer" in stream.truncated

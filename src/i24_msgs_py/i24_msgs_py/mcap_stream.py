@@ -266,8 +266,8 @@ class McapStream:
 
     def _records(self, f: BinaryIO, size: int, finished: bool) -> Iterator[Record]:
         pos = 8
-        while True:
-            head = f.read(9)
+        while True:   # every read stops at `size`: a file still being written is cut there
+            head = f.read(max(0, min(9, size - pos)))
             if len(head) < 9:
                 self._cut(f"inside a record header at byte {pos}" if head
                           else "before the footer")
