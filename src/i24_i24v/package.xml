@@ -11,6 +11,7 @@
   <exec_depend>i24_calib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>i24_track</exec_depend>
+  <exec_depend>i24_redact</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-opencv</exec_depend>

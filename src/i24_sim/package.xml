@@ -9,6 +9,7 @@
 
   <exec_depend>i24_msgs_py</exec_depend>
   <exec_depend>i24_calib</exec_depend>
+  <exec_depend>i24_redact</exec_depend>
   <exec_depend>i24_i24v</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 

@@ -9,4 +9,5 @@ video_source:
     rate: 1.0
     jpeg_quality: 90
     wait_for_subscribers_s: 0.0
+    redactions: ''
     best_effort: false

@@ -35,6 +35,8 @@ class VideoSourceSettings:
     wait_for_subscribers_s: float = setting(0.0, ge=0.0, le=3600.0, doc="before the first "
                                             "frame, wait up to this long (s) until every "
                                             "topic has a subscriber")
+    redactions: str = setting("", doc="redactions file whose virtual masks are filled black "
+                              "in every frame before it is published (seed App. 8)")
     best_effort: bool = setting(False, doc="publish best effort (QoS sensor: reliable "
                                 "subscribers receive nothing); default reliable")
 

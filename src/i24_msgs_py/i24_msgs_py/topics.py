@@ -24,6 +24,7 @@ __all__ = [
     "camera_of_topic",
     "image_topic",
     "qos_profile",
+    "redacted_image_topic",
     "truth_boxes_topic",
 ]
 
@@ -53,6 +54,11 @@ def _check_camera(camera_id: str) -> str:
 def image_topic(camera_id: str) -> str:
     """``/i24/<cam>/image/compressed`` (sensor_msgs/CompressedImage)."""
     return f"{NAMESPACE}/{_check_camera(camera_id)}/image/compressed"
+
+
+def redacted_image_topic(camera_id: str) -> str:
+    """``/i24/<cam>/image/redacted`` (sensor_msgs/CompressedImage from the redactor)."""
+    return f"{NAMESPACE}/{_check_camera(camera_id)}/image/redacted"
 
 
 def boxes_topic(camera_id: str) -> str:

@@ -8,7 +8,8 @@ Contents of the output folder ``OUT``:
   ``/i24/homography`` (reference H/P per camera-side); ``/i24/truth/tracks`` (exact truth of
   every vehicle) and ``/i24/gps/tracks`` (the instrumented subset, with GPS artifacts);
 * ``truth.npz``: exact truth rows (roadway x, y and state plane ``state_x``, ``state_y`` of
-  the back-bottom-centre), the instrumented ids and every camera's true P per frame;
+  the back-bottom-centre), the instrumented ids and every camera's true P per frame; with
+  ``render.plates``, every drawn licence plate (``plate_*``, :class:`i24_sim.plates.PlateLog`);
 * ``calibration/``: the reference calibration in i24_calib's own format;
 * ``manifest.json``: scenario, seed, versions, counts.
 Same scenario and seed give identical detections and truth.
@@ -19,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -41,6 +43,7 @@ from i24_sim.corridor import generate_corridor
 from i24_sim.detector_model import simulate_detections
 from i24_sim.drift import DriftModel
 from i24_sim.gps import gps_positions, instrumented_vehicles
+from i24_sim.plates import PlateLog, plate_truth, plate_visibility
 from i24_sim.render import make_texture, render_frame
 from i24_sim.roadside import make_roadside
 from i24_sim.scenario import Scenario
@@ -84,6 +87,8 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     roadsides = ({c.camera_id: make_roadside(site, c, seed) for c in site.cameras}
                  if scenario.render.enabled and scenario.render.roadside else {})
     seconds["textures"] = time.perf_counter() - t0
+    plate_log = (PlateLog(traj.vid, seed) if scenario.render.enabled and scenario.render.plates
+                 else None)
     instrumented = instrumented_vehicles(traj, scenario.gps, seed)
     gps_rows = np.flatnonzero(np.isin(traj.vid, instrumented))
     gps_x, gps_y = gps_positions(traj, gps_rows, scenario.gps, scenario.fps, seed)
@@ -114,18 +119,20 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
             for ci, cam in enumerate(cams):
                 camera = drift.camera(cam.camera_id, k / scenario.fps)
                 true_p[ci, k] = camera.p
-                _write_camera_frame(writer, scenario, cam, camera, (textures, roadsides),
-                                    traj, rows, corners_world, stamp, seed, ci, k, counts)
+                _write_camera_frame(writer, scenario, cam, camera,
+                                    (textures, roadsides, plate_log), traj, rows,
+                                    corners_world, stamp, seed, ci, k, counts)
             if counts["detections"] > before:   # the scored time range's ends (App. 6.1)
                 span = [span[0] if span else stamp, stamp]
     seconds["frames"] = time.perf_counter() - t0
     reference.save(out / "calibration")
     state, _ = site.roadway.roadway_to_state(traj.x, traj.y)  # back-bottom-centre, ft
-    np.savez_compressed(out / "truth.npz", **{f.name: getattr(traj, f.name)
-                                              for f in dataclasses.fields(traj)},
-                        state_x=state[:, 0], state_y=state[:, 1],
-                        instrumented=instrumented, camera_ids=np.array(site.camera_ids),
-                        true_p=true_p, fps=scenario.fps, start_ns=start_ns)
+    columns: dict[str, Any] = {f.name: getattr(traj, f.name) for f in dataclasses.fields(traj)}
+    columns.update(plate_log.arrays() if plate_log is not None else {})
+    np.savez_compressed(out / "truth.npz", **columns, state_x=state[:, 0],
+                        state_y=state[:, 1], instrumented=instrumented,
+                        camera_ids=np.array(site.camera_ids), true_p=true_p, fps=scenario.fps,
+                        start_ns=start_ns)
     result = GenerationResult(out, scenario.n_frames, len(cams), counts["detections"],
                               counts["truth"], stats, seconds)
     write_manifest(out, scenario, seed, result, site, span or None)
@@ -133,10 +140,12 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
 
 
 def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
-                        scenery: tuple[dict, dict], traj: Trajectories, rows: np.ndarray,
+                        scenery: tuple[dict, dict, PlateLog | None], traj: Trajectories,
+                        rows: np.ndarray,
                         corners_world: np.ndarray, stamp: int, seed: int, ci: int, k: int,
                         counts: dict[str, int]) -> None:
-    view = project_view(camera, corners_world, traj.direction[rows], traj.x[rows], cam.extent)
+    view = project_view(camera, corners_world, traj.direction[rows], traj.x[rows], cam.extent,
+                        scenario.detections.whole_frame)
     classes = traj.cls[rows][view.rows]
     rng = np.random.default_rng([seed, ci, k])
     det_corners, det_cls, det_conf = simulate_detections(
@@ -153,12 +162,20 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
         confidences=view.visible))
     counts["detections"] += len(det_cls)
     counts["truth"] += len(classes)
-    textures, roadsides = scenery
+    textures, roadsides, plate_log = scenery
     if textures and k % scenario.render.every_n_frames == 0:
-        frame = render_frame(textures[cam.camera_id], camera, view.drawn_corners,
-                             traj.cls[rows][view.drawn], scenario.render, rng,
-                             k / scenario.fps, phase=ci,
-                             roadside=roadsides.get(cam.camera_id))
+        drawn_cls = traj.cls[rows][view.drawn]
+        plates = None
+        if plate_log is not None:
+            vids = traj.vid[rows][view.drawn]
+            on = plate_log.frame_plates(vids)
+            regions = plate_truth(view.drawn_corners, drawn_cls, on)
+            plates = (regions, on.texts)
+            plate_log.add(ci, k, vids, regions, plate_visibility(
+                view.drawn_corners, regions, (camera.height, camera.width)))
+        frame = render_frame(textures[cam.camera_id], camera, view.drawn_corners, drawn_cls,
+                             scenario.render, rng, k / scenario.fps, phase=ci,
+                             roadside=roadsides.get(cam.camera_id), plates=plates)
         privacy = scenario.artifacts.privacy_masks.get(cam.camera_id)
         if privacy is not None:
             cv2.fillPoly(frame, [np.round(np.array(privacy)).astype(np.int32)], (0, 0, 0))

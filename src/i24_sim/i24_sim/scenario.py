@@ -166,6 +166,8 @@ class RenderConfig:
     #: frames only every n-th step (backgrounds need 1-2 fps)
     every_n_frames: int = setting(1, ge=1)
     roadside: bool = False             # sound wall, light poles and their moving shadows
+    #: readable licence plates on every vehicle's end faces (their truth in truth.npz)
+    plates: bool = False
     sun_azimuth_deg: float = 135.0     # at the start, clockwise from north
     sun_elevation_deg: float = setting(45.0, ge=5, le=90)
     sun_deg_per_hour: float = 15.0     # azimuth rate (Earth's rotation)
@@ -191,6 +193,10 @@ class DetectionConfig:
     #: ``boxes`` (its image rectangle against the nearer ones', a block of frames at once:
     #: corridor scale; needs ``render.enabled: false``)
     occlusion: str = setting("raster", choices=OCCLUSION_MODELS)
+    #: boxes of every vehicle in the image, as a real detector sees them: also those cut by
+    #: the image border and those outside the camera-sides' extents (the redactor needs
+    #: them: their plates show); default only the boxes wholly inside a side's extent
+    whole_frame: bool = False
 
     def validate(self) -> None:
         _check(self, "detections")

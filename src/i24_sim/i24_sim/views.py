@@ -25,8 +25,9 @@ class CameraView:
             overlapping the image (what a render draws), far first.
         drawn_corners: (D, 8, 2) px of those boxes.
         rows: (M,) the truth boxes of the camera-sides: drawn boxes wholly inside the image
-            whose reference x lies in the side's extent; ``corners``, ``depth``, ``range_ft``,
-            ``visible`` and ``direction`` are (M,) / (M, 8, 2) for them.
+            whose reference x lies in the side's extent (``whole_frame``: every drawn box);
+            ``corners``, ``depth``, ``range_ft``, ``visible`` and ``direction`` are (M,) /
+            (M, 8, 2) for them.
         visible: (M,) fraction of the box's image hull not hidden by nearer drawn boxes.
     """
 
@@ -59,9 +60,10 @@ def _visible_fraction(corners: np.ndarray, width: int, height: int) -> np.ndarra
 
 
 def project_view(camera: PinholeCamera, corners_world: np.ndarray, direction: np.ndarray,
-                 x: np.ndarray, extent: dict[int, tuple[float, float, float, float]]
-                 ) -> CameraView:
-    """Project the frame's state plane box corners (N, 8, 3) into ``camera``."""
+                 x: np.ndarray, extent: dict[int, tuple[float, float, float, float]],
+                 whole_frame: bool = False) -> CameraView:
+    """Project the frame's state plane box corners (N, 8, 3) into ``camera``
+    (``whole_frame``: every drawn box is a truth row, see ``DetectionConfig.whole_frame``)."""
     pix, depth = camera.project(corners_world)
     in_front = (depth > 1.0).all(axis=1)
     overlaps = (in_front & (pix[..., 0].max(axis=1) >= 0) & (pix[..., 1].max(axis=1) >= 0)
@@ -76,7 +78,7 @@ def project_view(camera: PinholeCamera, corners_world: np.ndarray, direction: np
     in_extent = np.zeros(len(drawn), dtype=bool)
     for d, (lo, hi, _, _) in extent.items():
         in_extent |= (direction[drawn] == d) & (x[drawn] >= lo) & (x[drawn] <= hi)
-    truth = inside & in_extent
+    truth = np.ones(len(drawn), bool) if whole_frame else inside & in_extent
     visible = _visible_fraction(corners, camera.width, camera.height)[truth]
     rows = drawn[truth]
     ground = corners_world[rows, :4, :2].mean(axis=1)

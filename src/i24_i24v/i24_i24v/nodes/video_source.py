@@ -12,7 +12,9 @@ when every file is done, once reliable subscribers have acknowledged every frame
 Parameters (:mod:`i24_i24v.video_source_params`, defaults and schema in ``config/`` and
 ``schema/``): ``video_dir`` (required), ``cameras`` (empty = every file's camera), ``rate``,
 ``jpeg_quality``, ``wait_for_subscribers_s`` (before the first frame, wait until every
-camera's topic has a subscriber), ``best_effort``.  The images are published reliable
+camera's topic has a subscriber), ``redactions`` (a redactions file: its virtual masks are
+filled black in every frame before it is encoded, so no pixel of them reaches a topic;
+seed App. 8), ``best_effort``.  The images are published reliable
 (QoS ``stream``) by default, as ``i24-play`` does, because the detector and the homography
 estimator subscribe reliable and a best-effort publisher would never match them;
 ``best_effort:=true`` publishes with QoS ``sensor`` for best-effort subscribers.
@@ -39,6 +41,8 @@ from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, run_node
 from i24_msgs_py.nodes.play import VideoFolder
 from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import QosKind, qos_profile
+from i24_redact.polygons import read_redactions
+from i24_redact.redactor import Redactor
 
 __all__ = ["VideoSource", "main"]
 
@@ -57,7 +61,9 @@ class VideoSource(Node):
         video_dir, self.rate, self.wait_s = s.video_dir, s.rate, s.wait_for_subscribers_s
         if not video_dir:
             raise ParameterError(f"node {self.get_name()}: parameter 'video_dir' is required")
-        folder = VideoFolder(video_dir, list(s.cameras) or None, s.jpeg_quality)
+        masks = (Redactor(plan=read_redactions(s.redactions)).mask if s.redactions
+                 else None)
+        folder = VideoFolder(video_dir, list(s.cameras) or None, s.jpeg_quality, masks)
         qos = qos_profile(QosKind.SENSOR if s.best_effort else QosKind.STREAM)
         self.pubs = {topic: self.create_publisher(CompressedImage, topic, qos)
                      for topic in folder.topics()}

@@ -14,6 +14,7 @@ from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -175,14 +176,18 @@ class VideoFolder:
         path: the folder.
         cameras: only these cameras (None: all).
         jpeg_quality: JPEG quality of the images (1 .. 100).
+        at_source: applied to every decoded frame ``(camera, stamp ns, image) -> image``
+            before it is encoded (the virtual masks: no pixel of them reaches a topic).
     """
 
     def __init__(self, path: str | Path, cameras: Sequence[str] | None = None,
-                 jpeg_quality: int = 90) -> None:
+                 jpeg_quality: int = 90,
+                 at_source: Callable[[str, int, np.ndarray], np.ndarray] | None = None
+                 ) -> None:
         # i24_msgs_py is the base package: it needs the video core (av, cv2) only here
         from i24_i24v.video import parse_video_name, release_videos
 
-        self.path, self.jpeg_quality = Path(path), jpeg_quality
+        self.path, self.jpeg_quality, self.at_source = Path(path), jpeg_quality, at_source
         self.problems: list[str] = []
         self._files = {image_topic(parse_video_name(f)[0]): f
                        for f in release_videos(path, cameras)}
@@ -198,8 +203,10 @@ class VideoFolder:
 
         wanted = set(self._files if topics is None else topics)
         for camera, frame in merge_videos(f for t, f in self._files.items() if t in wanted):
+            image = (frame.image if self.at_source is None
+                     else self.at_source(camera, frame.stamp_ns, frame.image))
             msg = CompressedImage(format="jpeg", data=array.array(
-                "B", encode_jpeg(frame.image, self.jpeg_quality)))
+                "B", encode_jpeg(image, self.jpeg_quality)))
             msg.header.stamp, msg.header.frame_id = _ros_time(frame.stamp_ns), camera
             yield RawMessage(image_topic(camera), _IMAGE_TYPE, frame.stamp_ns,
                              serialize_message(msg))

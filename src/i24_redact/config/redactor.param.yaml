@@ -1,0 +1,14 @@
+# Defaults of i24-redactor (written by tools/write_schemas.py from
+# i24_redact.redactor_params; schema: ../schema/redactor.schema.json).  Load with
+#   i24-redactor --ros-args --params-file config/redactor.param.yaml
+redactor:
+  ros__parameters:
+    cameras:
+    - ''
+    redactions: ''
+    plates: true
+    margin_ft: 0.4
+    margin_px: 2.0
+    jpeg_quality: 90
+    boxes_wait_s: 1.0
+    publish_without_boxes: false

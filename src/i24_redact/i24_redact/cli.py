@@ -1,0 +1,73 @@
+"""``i24-redact BAG --out OUT [--polygons FILE] [--boxes detections|truth]``.
+
+Redacts every camera image of a recorded bag (:mod:`i24_redact.redact_bag`): licence plates
+from the boxes of the same frame, the virtual masks and the time-ranged polygons of the
+redactions file (:mod:`i24_redact.polygons`; ``i24-i24v import`` writes one from the
+release's ``final_redactions.cpkl``).  Prints what it covered, per camera and in total.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from i24_msgs_py.cli import run_cli
+from i24_msgs_py.errors import ConfigError
+from i24_redact.plates import PlateConfig
+from i24_redact.polygons import RedactionPlan, read_redactions
+from i24_redact.redact_bag import BOX_SOURCES, redact_bag
+from i24_redact.redactor import Redactor, RedactorConfig
+
+__all__ = ["main"]
+
+PROG = "i24-redact"
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    p.add_argument("bag", type=Path, help="rosbag2 folder or .mcap file with camera images")
+    p.add_argument("--out", type=Path, required=True, help="the redacted bag (a new folder)")
+    p.add_argument("--polygons", type=Path, help="redactions file (JSON: masks and "
+                   "time-ranged polygons per camera)")
+    p.add_argument("--boxes", choices=sorted(BOX_SOURCES), default="detections",
+                   help="the plates' boxes: the detector's (default) or the simulator's truth")
+    p.add_argument("--no-plates", action="store_true", help="masks and polygons only")
+    p.add_argument("--margin-ft", type=float, default=PlateConfig().margin_ft,
+                   help="grow each plate by this on every side (ft)")
+    p.add_argument("--margin-px", type=float, default=PlateConfig().margin_px,
+                   help="then by this (px)")
+    p.add_argument("--jpeg-quality", type=int, default=RedactorConfig().jpeg_quality)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    args = _parser().parse_args(argv)
+    plan = read_redactions(args.polygons) if args.polygons else RedactionPlan()
+    try:
+        config = RedactorConfig(plates=not args.no_plates, jpeg_quality=args.jpeg_quality,
+                                plate=PlateConfig(margin_ft=args.margin_ft,
+                                                  margin_px=args.margin_px))
+    except ConfigError as exc:
+        raise ConfigError(f"bad option: {exc}") from None
+    done = redact_bag(args.bag, args.out, Redactor(config, plan), args.boxes,
+                      progress=not args.quiet)
+    for cam, counts in sorted(done.per_camera.items()):
+        print(f"{cam}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    totals = done.totals()
+    print(f"{PROG}: {done.images} images redacted ({totals['plates']} plates, "
+          f"{totals['masks']} masks, {totals['polygons_blurred']} blurred and "
+          f"{totals['polygons_filled']} filled polygons); {done.messages} messages -> "
+          f"{done.out}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``i24-redact``."""
+    return run_cli(PROG, _run, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""ROS adapters of i24_redact (rclpy only here)."""

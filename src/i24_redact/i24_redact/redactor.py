@@ -1,0 +1,158 @@
+"""Redact one camera frame: virtual masks, time-ranged polygons and licence plates.
+
+Per frame (seed App. 7-8): the polygons active at the frame's stamp in ``blur`` mode are
+box-blurred (one blur of their bounding rectangle); then the virtual masks, the ``fill``
+polygons and every plate region of the frame's boxes (:mod:`i24_redact.plates`) are filled
+black in one ``cv2.fillPoly`` call.  The caller's image is never changed.  On JPEG bytes,
+:meth:`Redactor.redact_jpeg` decodes once and encodes once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from i24_msgs_py.classes import VehicleClass
+from i24_msgs_py.errors import FieldError, I24Error
+from i24_msgs_py.settings import check_settings, setting
+from i24_redact.plates import PlateConfig, plate_regions
+from i24_redact.polygons import RedactionPlan
+
+__all__ = ["FrameRedaction", "RedactionError", "Redactor", "RedactorConfig"]
+
+_SHIFT = 2        # fractional bits of the polygons' vertices for cv2.fillPoly
+
+
+class RedactionError(I24Error, ValueError):
+    """A frame cannot be redacted (unreadable JPEG, wrong shape); names the camera."""
+
+
+@dataclass(frozen=True)
+class RedactorConfig:
+    """What the redactor covers, and how."""
+
+    plates: bool = setting(True, doc="black out the plate on each box's visible end face")
+    plate: PlateConfig = field(default_factory=PlateConfig)
+    #: side of the box blur of ``blur`` polygons (px at the frame's size)
+    blur_px: int = setting(41, ge=3, le=301)
+    jpeg_quality: int = setting(90, ge=1, le=100)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class FrameRedaction:
+    """What one frame got: plates covered, virtual masks, blurred and filled polygons."""
+
+    plates: int = 0
+    masks: int = 0
+    blurred: int = 0
+    filled: int = 0
+
+    def counts(self) -> dict[str, int]:
+        return {"plates": self.plates, "masks": self.masks, "polygons_blurred": self.blurred,
+                "polygons_filled": self.filled}
+
+
+def _fixed(polys: list[np.ndarray]) -> list[np.ndarray]:
+    return [np.round(p * (1 << _SHIFT)).astype(np.int32) for p in polys]
+
+
+class Redactor:
+    """Redacts the frames of every camera of a :class:`RedactionPlan`.
+
+    Args:
+        config: what to cover.  plan: the masks and polygons per camera (default none).
+        class_sizes: per-class mean (l, w, h) ft (default the seed's), for the plates.
+    """
+
+    def __init__(self, config: RedactorConfig = RedactorConfig(),
+                 plan: RedactionPlan | None = None,
+                 class_sizes: Mapping[VehicleClass, tuple[float, float, float]] | None = None
+                 ) -> None:
+        self.config, self.class_sizes = config, class_sizes
+        self.plan = plan if plan is not None else RedactionPlan()
+
+    def redact(self, camera_id: str, stamp_ns: int, image: np.ndarray,
+               corners: np.ndarray | None = None, classes: np.ndarray | None = None
+               ) -> tuple[np.ndarray, FrameRedaction]:
+        """A redacted copy of ``image`` (H, W, 3) uint8 and what was covered.
+
+        ``corners`` (M, 8, 2) px and ``classes`` (M,): the frame's 3D boxes, for the plates.
+        """
+        if image.ndim != 3 or image.dtype != np.uint8:
+            raise RedactionError(f"camera {camera_id}: expected an (H, W, 3) uint8 frame, got "
+                                 f"{image.shape} {image.dtype}")
+        h, w = image.shape[:2]
+        mine = self.plan.for_camera(camera_id)
+        scale = mine.scale_to(w, h)
+        active = mine.active(stamp_ns)
+        blur = [p.points * scale for p in active if p.mode == "blur"]
+        fill = [p.points * scale for p in active if p.mode == "fill"]
+        masks = [m * scale for m in mine.masks]
+        plates = self._plates(camera_id, corners, classes)
+        out = image.copy()
+        if blur:
+            self._blur(out, blur)
+        black = masks + fill + list(plates)
+        if black:
+            cv2.fillPoly(out, _fixed(black), (0, 0, 0), cv2.LINE_8, _SHIFT)
+        return out, FrameRedaction(len(plates), len(masks), len(blur), len(fill))
+
+    def mask(self, camera_id: str, stamp_ns: int, image: np.ndarray) -> np.ndarray:
+        """``image`` with the camera's virtual masks filled black, and nothing else (at the
+        source: a copy; ``stamp_ns`` unused, the signature of a source's frame hook)."""
+        mine = self.plan.for_camera(camera_id)
+        if not mine.masks:
+            return image
+        scale = mine.scale_to(image.shape[1], image.shape[0])
+        out = image.copy()
+        cv2.fillPoly(out, _fixed([m * scale for m in mine.masks]), (0, 0, 0), cv2.LINE_8,
+                     _SHIFT)
+        return out
+
+    def _plates(self, camera_id: str, corners: np.ndarray | None,
+                classes: np.ndarray | None) -> np.ndarray:
+        if not self.config.plates or corners is None or len(corners) == 0:
+            return np.zeros((0, 4, 2))
+        if classes is None:
+            raise RedactionError(f"camera {camera_id}: boxes without classes")
+        try:
+            return plate_regions(corners, classes, self.config.plate, self.class_sizes).quads
+        except FieldError as exc:
+            raise RedactionError(f"camera {camera_id}: boxes: {exc}") from None
+
+    def _blur(self, out: np.ndarray, polys: list[np.ndarray]) -> None:
+        """Box-blur ``out`` inside ``polys`` (in place on the redactor's own copy)."""
+        h, w = out.shape[:2]
+        pts = np.concatenate(polys)
+        pad = self.config.blur_px
+        x0, y0 = np.clip(np.floor(pts.min(axis=0)).astype(int) - pad, 0, [w, h])
+        x1, y1 = np.clip(np.ceil(pts.max(axis=0)).astype(int) + pad + 1, 0, [w, h])
+        if x1 <= x0 or y1 <= y0:
+            return
+        roi = out[y0:y1, x0:x1]
+        mask = np.zeros(roi.shape[:2], np.uint8)
+        cv2.fillPoly(mask, _fixed([p - (x0, y0) for p in polys]), 255, cv2.LINE_8, _SHIFT)
+        k = self.config.blur_px
+        blurred = cv2.blur(roi, (k, k))
+        np.copyto(roi, blurred, where=mask[..., None] > 0)
+
+    def redact_jpeg(self, camera_id: str, stamp_ns: int, jpeg: bytes | np.ndarray,
+                    corners: np.ndarray | None = None, classes: np.ndarray | None = None
+                    ) -> tuple[bytes, FrameRedaction]:
+        """:meth:`redact` on JPEG bytes: one decode, one encode."""
+        image = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
+        if image is None:
+            raise RedactionError(f"camera {camera_id}: the image at stamp {stamp_ns} ns is "
+                                 "not a readable JPEG")
+        out, done = self.redact(camera_id, stamp_ns, image, corners, classes)
+        ok, data = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY,
+                                              self.config.jpeg_quality])
+        if not ok:
+            raise RedactionError(f"camera {camera_id}: JPEG encoding failed")
+        return data.tobytes(), done
