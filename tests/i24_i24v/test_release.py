@@ -24,6 +24,7 @@ from i24_i24v.video import release_videos, video_stamps
 from i24_msgs_py.arrays import HomographySource, TracksArray
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import GPS_TOPIC, ROADWAY_BOXES_TOPIC, image_topic
+from i24_redact.polygons import read_redactions
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.batch import roadway_detection_steps, roadway_steps, run_tracker
@@ -162,6 +163,11 @@ def test_redactions_and_manual_truth(exported: dict[str, Path]) -> None:
     doc = json.loads((imp / "redactions.json").read_text())
     poly = doc["cameras"]["P01C01"][0]
     assert poly["points"] == [[0, 0], [60, 0], [60, 40]] and poly["end_s"] == pytest.approx(12)
+    plan = read_redactions(imp / "redactions.json")           # i24-redact reads it as it is
+    cam = plan.for_camera("P01C01")
+    assert cam.polygons[0].mode == "blur" and cam.image_size == (1920, 1080)
+    assert len(cam.active(cam.time_origin_ns + 12 * 10**9)) == 1
+    assert cam.active(cam.time_origin_ns + 12 * 10**9 + 1) == ()
     manual = [t for _, t in BagReader(imp / "manual").arrays([GPS_TOPIC])]
     gps = [t for _, t in BagReader(imp / "gps").arrays([GPS_TOPIC])]
     assert {int(i) for f in manual for i in f.ids} <= {int(i) for f in gps for i in f.ids}

@@ -142,7 +142,8 @@ class _Importer:
         return f"{len(done)} runs: {', '.join(done)}"
 
     def redactions(self) -> str:
-        n = import_redactions(self.release.redactions, self.out / "redactions.json")
+        n = import_redactions(self.release.redactions, self.out / "redactions.json",
+                              self.origin_ns)
         self.report["parts"]["redactions"] = {"polygons": n}
         return f"{n} polygons"
 

@@ -1,5 +1,5 @@
-"""``final_redactions.cpkl`` -> JSON: per camera, the redacted image polygons (1080p px) and
-the time span (s) each applies to.
+"""``final_redactions.cpkl`` -> an i24_redact redactions file (JSON): per camera, the
+redacted image polygons (1080p px) and the time span (s) each applies to.
 
 The pickle maps a camera name (``"P09C04"``) to a list of polygons with a start and an end
 time.  Entries are read as dicts (``points``/``polygon``, ``start``/``start_time``,
@@ -62,9 +62,12 @@ def read_redactions(path: Path) -> dict[str, list[dict[str, Any]]]:
     return out
 
 
-def import_redactions(path: Path, out: Path) -> int:
-    """Write ``out`` (JSON); returns the number of polygons."""
+def import_redactions(path: Path, out: Path, time_origin_ns: int = 0) -> int:
+    """Write ``out``, an i24_redact redactions file (JSON: the polygons blurred, as in the
+    release; their times count from ``time_origin_ns``); returns the number of polygons."""
     doc = read_redactions(path)
+    cameras = {cam: [{**p, "mode": "blur"} for p in polys] for cam, polys in doc.items()}
     out.write_text(json.dumps({"format": "i24-redactions", "version": 1, "pixels": "1080p",
-                               "cameras": doc}, indent=1))
+                               "time_origin_ns": int(time_origin_ns), "cameras": cameras},
+                              indent=1))
     return sum(len(v) for v in doc.values())

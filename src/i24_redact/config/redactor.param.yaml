@@ -10,5 +10,6 @@ redactor:
     margin_ft: 0.4
     margin_px: 2.0
     jpeg_quality: 90
+    bridge: true
     boxes_wait_s: 1.0
     publish_without_boxes: false

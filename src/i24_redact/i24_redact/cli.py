@@ -15,6 +15,7 @@ from pathlib import Path
 
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import ConfigError
+from i24_redact.bridging import BridgeConfig
 from i24_redact.plates import PlateConfig
 from i24_redact.polygons import RedactionPlan, read_redactions
 from i24_redact.redact_bag import BOX_SOURCES, redact_bag
@@ -34,6 +35,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--boxes", choices=sorted(BOX_SOURCES), default="detections",
                    help="the plates' boxes: the detector's (default) or the simulator's truth")
     p.add_argument("--no-plates", action="store_true", help="masks and polygons only")
+    p.add_argument("--no-bridge", action="store_true", help="only each frame's own boxes "
+                   "(default: also cover vehicles missed in one frame between two found)")
     p.add_argument("--margin-ft", type=float, default=PlateConfig().margin_ft,
                    help="grow each plate by this on every side (ft)")
     p.add_argument("--margin-px", type=float, default=PlateConfig().margin_px,
@@ -53,7 +56,8 @@ def _run(argv: Sequence[str] | None) -> int:
     except ConfigError as exc:
         raise ConfigError(f"bad option: {exc}") from None
     done = redact_bag(args.bag, args.out, Redactor(config, plan), args.boxes,
-                      progress=not args.quiet)
+                      progress=not args.quiet,
+                      bridge=None if args.no_bridge else BridgeConfig())
     for cam, counts in sorted(done.per_camera.items()):
         print(f"{cam}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     totals = done.totals()

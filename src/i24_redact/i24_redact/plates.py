@@ -24,7 +24,7 @@ from i24_msgs_py.errors import ConfigError, FieldError
 from i24_msgs_py.settings import check_settings, setting
 
 __all__ = ["FACES", "PLATE_SPECS", "PlateConfig", "PlateRegions", "PlateSpec", "face_quads",
-           "facing_camera", "plate_regions", "square_to_quad"]
+           "facing_camera", "grow_quads", "plate_regions", "square_to_quad"]
 
 #: the end faces' corner indices, viewer-left-bottom first, counter-clockwise seen from outside
 FACES = {"rear": (3, 2, 6, 7), "front": (0, 1, 5, 4)}
@@ -166,9 +166,21 @@ def plate_regions(corners: np.ndarray, classes: np.ndarray, config: PlateConfig 
                    np.stack([u0, v1], -1)], 1).clip(0.0, 1.0)     # (K, 4, 2)
     hom = square_to_quad(quads)
     pts = np.einsum("kij,knj->kni", hom, np.concatenate([uv, np.ones_like(uv[..., :1])], -1))
-    px = pts[..., :2] / pts[..., 2:3]
-    centre = px.mean(axis=1, keepdims=True)
-    away = px - centre
-    norm = np.linalg.norm(away, axis=-1, keepdims=True)
-    px = px + away / np.maximum(norm, 1e-9) * config.margin_px * np.sqrt(2.0)
+    px = grow_quads(pts[..., :2] / pts[..., 2:3], config.margin_px)
     return PlateRegions(px, box, face)
+
+
+def grow_quads(quads: np.ndarray, margin_px: float) -> np.ndarray:
+    """Convex quads (K, 4, 2) px with every edge moved ``margin_px`` outwards (mitred
+    corners: each corner moves by d with d . n = margin for both its edges' normals n)."""
+    if margin_px == 0 or len(quads) == 0:
+        return quads
+    edge = np.roll(quads, -1, axis=1) - quads                       # corner i -> i + 1
+    normal = np.stack([edge[..., 1], -edge[..., 0]], -1)
+    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-12)
+    mid = quads + 0.5 * edge
+    outwards = np.sum((mid - quads.mean(axis=1, keepdims=True)) * normal, -1) >= 0
+    normal = np.where(outwards[..., None], normal, -normal)
+    before = np.roll(normal, 1, axis=1)                             # edge i - 1 -> i
+    cos = np.sum(before * normal, -1, keepdims=True)
+    return quads + margin_px * (before + normal) / np.maximum(1.0 + cos, 1e-3)

@@ -5,7 +5,10 @@ image is replaced by its redacted copy (the unredacted images are not written), 
 the boxes of the same camera and stamp (the detector's ``/i24/<cam>/boxes_image`` by
 default).  Beside it: ``redactions.json`` (the plan applied, so it travels with the data)
 and ``redaction_report.json`` (what was covered, per camera).  An image with no boxes of its
-stamp gets the masks and polygons only, and is counted (``images_without_boxes``).
+stamp gets the masks and polygons only, and is counted (``images_without_boxes``).  A
+vehicle the detector missed in one frame but found in the frames before and after is
+covered from the midpoint of those two boxes (:mod:`i24_redact.bridging`,
+``boxes_bridged``).
 """
 
 from __future__ import annotations
@@ -23,12 +26,14 @@ from i24_msgs_py.bag import BagReader, BagWriter
 from i24_msgs_py.convert import from_msg
 from i24_msgs_py.errors import BagError
 from i24_msgs_py.topics import boxes_topic, camera_of_topic, image_topic, truth_boxes_topic
+from i24_redact.bridging import Boxes, BridgeConfig, with_bridged
 from i24_redact.polygons import write_redactions
 from i24_redact.redactor import Redactor
 
-__all__ = ["BOX_SOURCES", "BagRedaction", "redact_bag"]
+__all__ = ["BOX_SOURCES", "DEFAULT_BRIDGE", "BagRedaction", "redact_bag"]
 
 _IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
+DEFAULT_BRIDGE = BridgeConfig()
 _NS = 1_000_000_000
 #: where the plates' boxes come from: the detector's, or (simulated bags) the truth's
 BOX_SOURCES = {"detections": boxes_topic, "truth": truth_boxes_topic}
@@ -58,25 +63,44 @@ def _image_cameras(reader: BagReader) -> list[str]:
     return cams
 
 
-def _boxes_by_stamp(reader: BagReader, cams: list[str], source: str
-                    ) -> dict[tuple[str, int], ImageBoxesArray]:
-    topics = {BOX_SOURCES[source](c): c for c in cams}
-    out = {}
-    for raw in reader.messages(topics):
-        boxes = from_msg(reader.decode(raw))
-        out[(topics[raw.topic], boxes.stamp_ns)] = boxes
-    return out
+class _BoxIndex:
+    """Every camera's boxes by stamp, and each stamp's neighbours (for bridging)."""
+
+    def __init__(self, reader: BagReader, cams: list[str], source: str) -> None:
+        topics = {BOX_SOURCES[source](c): c for c in cams}
+        self.boxes: dict[tuple[str, int], Boxes] = {}
+        stamps: dict[str, list[int]] = defaultdict(list)
+        for raw in reader.messages(topics):
+            a: ImageBoxesArray = from_msg(reader.decode(raw))
+            self.boxes[(topics[raw.topic], a.stamp_ns)] = (a.corners, a.classes)
+            stamps[topics[raw.topic]].append(a.stamp_ns)
+        self.stamps = {c: np.unique(s) for c, s in stamps.items()}
+
+    def frame(self, cam: str, stamp: int, bridge: BridgeConfig | None
+              ) -> tuple[Boxes | None, int]:
+        """The frame's boxes (bridged ones added) and the number bridged."""
+        now = self.boxes.get((cam, stamp))
+        if bridge is None:
+            return now, 0
+        s = self.stamps.get(cam, np.zeros(0, np.int64))
+        i = int(np.searchsorted(s, stamp))
+        before = self.boxes.get((cam, int(s[i - 1]))) if i > 0 else None
+        j = i + 1 if i < len(s) and s[i] == stamp else i
+        after = self.boxes.get((cam, int(s[j]))) if j < len(s) else None
+        return with_bridged(before, now, after, bridge)
 
 
 def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
-               boxes: str = "detections", progress: bool = True) -> BagRedaction:
-    """Write ``out``: ``bag`` with its camera images redacted by ``redactor``."""
+               boxes: str = "detections", progress: bool = True,
+               bridge: BridgeConfig | None = DEFAULT_BRIDGE) -> BagRedaction:
+    """Write ``out``: ``bag`` with its camera images redacted by ``redactor`` (``bridge``:
+    also cover the vehicles missed in one frame, :mod:`i24_redact.bridging`; None: not)."""
     out = Path(out)
     if out.exists():
         raise BagError(out, "exists already; not overwriting")
     reader = BagReader(bag)
     cams = _image_cameras(reader)
-    by_stamp = _boxes_by_stamp(reader, cams, boxes)
+    index = _BoxIndex(reader, cams, boxes)
     images = set(map(image_topic, cams))
     result = BagRedaction(out)
     with BagWriter(out) as writer:
@@ -85,7 +109,7 @@ def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
         for raw in tqdm(reader.messages(), desc="redact", unit="msg", disable=not progress):
             if raw.topic in images:
                 writer.write_raw(raw.topic, raw.log_time_ns, _redacted(
-                    reader, writer, raw, redactor, by_stamp, result))
+                    reader, writer, raw, redactor, index.frame, bridge, result))
                 result.images += 1
             else:
                 writer.write_raw(raw.topic, raw.log_time_ns, raw.data)
@@ -99,19 +123,20 @@ def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
     return result
 
 
-def _redacted(reader: BagReader, writer: BagWriter, raw, redactor: Redactor,
-              by_stamp: dict[tuple[str, int], ImageBoxesArray], result: BagRedaction) -> bytes:
+def _redacted(reader: BagReader, writer: BagWriter, raw, redactor: Redactor, frame_boxes,
+              bridge: BridgeConfig | None, result: BagRedaction) -> bytes:
     msg = reader.decode(raw)
     cam = camera_of_topic(raw.topic) or ""
     stamp = int(msg.header.stamp.sec) * _NS + int(msg.header.stamp.nanosec)
-    boxes = by_stamp.get((cam, stamp))
+    boxes, bridged = frame_boxes(cam, stamp, bridge)
     counts = result.per_camera[cam]
     if boxes is None:
         counts["images_without_boxes"] += 1
-    data, done = redactor.redact_jpeg(cam, stamp, np.asarray(msg.data, np.uint8),
-                                      None if boxes is None else boxes.corners,
-                                      None if boxes is None else boxes.classes)
+    corners, classes = boxes if boxes is not None else (None, None)
+    data, done = redactor.redact_jpeg(cam, stamp, np.asarray(msg.data, np.uint8), corners,
+                                      classes)
     counts.update(done.counts())
+    counts["boxes_bridged"] += bridged
     counts["images"] += 1
     types = writer.store.types
     new = types[_IMAGE_TYPE](header=msg.header, format="jpeg",

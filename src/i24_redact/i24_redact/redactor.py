@@ -1,9 +1,10 @@
 """Redact one camera frame: virtual masks, time-ranged polygons and licence plates.
 
 Per frame (seed App. 7-8): the polygons active at the frame's stamp in ``blur`` mode are
-box-blurred (one blur of their bounding rectangle); then the virtual masks, the ``fill``
-polygons and every plate region of the frame's boxes (:mod:`i24_redact.plates`) are filled
-black in one ``cv2.fillPoly`` call.  The caller's image is never changed.  On JPEG bytes,
+box-blurred (one blur of their bounding rectangle); then the ``fill`` polygons and every
+plate region of the frame's boxes (:mod:`i24_redact.plates`) are filled black, each whole
+(overlaps included), and the virtual masks (made once per camera and frame size, grown to
+whole JPEG blocks so that they decode to exactly 0) are set to 0.  The caller's image is never changed.  On JPEG bytes,
 :meth:`Redactor.redact_jpeg` decodes once and encodes once.
 """
 
@@ -24,6 +25,7 @@ from i24_redact.polygons import RedactionPlan
 __all__ = ["FrameRedaction", "RedactionError", "Redactor", "RedactorConfig"]
 
 _SHIFT = 2        # fractional bits of the polygons' vertices for cv2.fillPoly
+_MASK_GROW_PX = 2  # a virtual mask's margin before it is snapped to blocks (JPEG chroma)
 
 
 class RedactionError(I24Error, ValueError):
@@ -38,6 +40,10 @@ class RedactorConfig:
     plate: PlateConfig = field(default_factory=PlateConfig)
     #: side of the box blur of ``blur`` polygons (px at the frame's size)
     blur_px: int = setting(41, ge=3, le=301)
+    #: virtual masks are grown by ``_MASK_GROW_PX`` and to whole blocks of this size (px;
+    #: JPEG's 16 px 4:2:0 units), so that once encoded every pixel of them decodes to
+    #: exactly 0; 1: the polygon exactly (JPEG's ringing then leaves small values inside)
+    mask_block_px: int = setting(16, ge=1, le=64)
     jpeg_quality: int = setting(90, ge=1, le=100)
 
     def __post_init__(self) -> None:
@@ -58,8 +64,37 @@ class FrameRedaction:
                 "polygons_filled": self.filled}
 
 
-def _fixed(polys: list[np.ndarray]) -> list[np.ndarray]:
+def _fixed(polys: list[np.ndarray] | np.ndarray) -> list[np.ndarray]:
     return [np.round(p * (1 << _SHIFT)).astype(np.int32) for p in polys]
+
+
+def _block_mask(polys: list[np.ndarray], height: int, width: int, block: int) -> np.ndarray:
+    """(H, W) bool: the polygons, grown by ``_MASK_GROW_PX`` and to whole ``block`` px
+    blocks of the image grid (a block touched is a block covered)."""
+    mask = np.zeros((height, width), np.uint8)
+    for poly in _fixed(polys):
+        cv2.fillPoly(mask, [poly], 1, cv2.LINE_8, _SHIFT)
+    if block <= 1:
+        return mask.astype(bool)
+    mask = cv2.dilate(mask, np.ones((2 * _MASK_GROW_PX + 1,) * 2, np.uint8))
+    hb, wb = -(-height // block), -(-width // block)
+    padded = np.zeros((hb * block, wb * block), np.uint8)
+    padded[:height, :width] = mask
+    blocks = padded.reshape(hb, block, wb, block).max(axis=(1, 3))
+    return np.repeat(np.repeat(blocks, block, 0), block, 1)[:height, :width].astype(bool)
+
+
+def _fill_black(out: np.ndarray, polygons: list[np.ndarray], quads: np.ndarray) -> None:
+    """Fill every polygon and convex quad (K, 4, 2) black, each one whole.
+
+    One ``cv2.fillPoly`` call over several polygons fills with the even-odd rule: where two
+    overlap (a duplicate detection's plate, a plate inside a mask) the overlap stays open.
+    So each is filled on its own: a C call per polygon (tens per frame).
+    """
+    for poly in _fixed(polygons):
+        cv2.fillPoly(out, [poly], (0, 0, 0), cv2.LINE_8, _SHIFT)
+    for quad in _fixed(quads):
+        cv2.fillConvexPoly(out, quad, (0, 0, 0), cv2.LINE_8, _SHIFT)
 
 
 class Redactor:
@@ -76,6 +111,17 @@ class Redactor:
                  ) -> None:
         self.config, self.class_sizes = config, class_sizes
         self.plan = plan if plan is not None else RedactionPlan()
+        self._masks: dict[tuple[str, int, int], np.ndarray | None] = {}   # static: made once
+
+    def _virtual_mask(self, camera_id: str, height: int, width: int) -> np.ndarray | None:
+        """(H, W) bool of the camera's virtual masks at this frame size (None: none)."""
+        key = (camera_id, height, width)
+        if key not in self._masks:
+            mine = self.plan.for_camera(camera_id)
+            scale = mine.scale_to(width, height)
+            self._masks[key] = (_block_mask([m * scale for m in mine.masks], height, width,
+                                            self.config.mask_block_px) if mine.masks else None)
+        return self._masks[key]
 
     def redact(self, camera_id: str, stamp_ns: int, image: np.ndarray,
                corners: np.ndarray | None = None, classes: np.ndarray | None = None
@@ -93,26 +139,24 @@ class Redactor:
         active = mine.active(stamp_ns)
         blur = [p.points * scale for p in active if p.mode == "blur"]
         fill = [p.points * scale for p in active if p.mode == "fill"]
-        masks = [m * scale for m in mine.masks]
         plates = self._plates(camera_id, corners, classes)
         out = image.copy()
         if blur:
             self._blur(out, blur)
-        black = masks + fill + list(plates)
-        if black:
-            cv2.fillPoly(out, _fixed(black), (0, 0, 0), cv2.LINE_8, _SHIFT)
-        return out, FrameRedaction(len(plates), len(masks), len(blur), len(fill))
+        _fill_black(out, fill, plates)
+        virtual = self._virtual_mask(camera_id, h, w)
+        if virtual is not None:
+            out[virtual] = 0
+        return out, FrameRedaction(len(plates), len(mine.masks), len(blur), len(fill))
 
     def mask(self, camera_id: str, stamp_ns: int, image: np.ndarray) -> np.ndarray:
         """``image`` with the camera's virtual masks filled black, and nothing else (at the
         source: a copy; ``stamp_ns`` unused, the signature of a source's frame hook)."""
-        mine = self.plan.for_camera(camera_id)
-        if not mine.masks:
+        virtual = self._virtual_mask(camera_id, *image.shape[:2])
+        if virtual is None:
             return image
-        scale = mine.scale_to(image.shape[1], image.shape[0])
         out = image.copy()
-        cv2.fillPoly(out, _fixed([m * scale for m in mine.masks]), (0, 0, 0), cv2.LINE_8,
-                     _SHIFT)
+        out[virtual] = 0
         return out
 
     def _plates(self, camera_id: str, corners: np.ndarray | None,
@@ -137,7 +181,8 @@ class Redactor:
             return
         roi = out[y0:y1, x0:x1]
         mask = np.zeros(roi.shape[:2], np.uint8)
-        cv2.fillPoly(mask, _fixed([p - (x0, y0) for p in polys]), 255, cv2.LINE_8, _SHIFT)
+        for poly in _fixed([p - (x0, y0) for p in polys]):   # each whole: see _fill_black
+            cv2.fillPoly(mask, [poly], 255, cv2.LINE_8, _SHIFT)
         k = self.config.blur_px
         blurred = cv2.blur(roi, (k, k))
         np.copyto(roi, blurred, where=mask[..., None] > 0)

@@ -35,6 +35,8 @@ class RedactorSettings:
     margin_px: float = setting(_PLATE.margin_px, ge=0.0, le=50.0, doc="then by this (px)")
     jpeg_quality: int = setting(_REDACT.jpeg_quality, ge=1, le=100,
                                 doc="JPEG quality of the redacted images")
+    bridge: bool = setting(True, doc="also cover vehicles the detector missed in a frame "
+                           "but found in the frames before and after (one frame of latency)")
     boxes_wait_s: float = setting(1.0, gt=0.0, le=60.0, doc="how long an image waits for "
                                   "the boxes of its stamp")
     publish_without_boxes: bool = setting(False, doc="after boxes_wait_s, publish an image "

@@ -4,7 +4,9 @@ Messages go out as the raw CDR bytes stored in the bag, in file order, each at i
 log time scaled by ``--rate``.  ``--clock`` also publishes the bag time on ``/clock``.
 ``--video DIR`` plays an I24V release's ``video/`` folder instead, like a bag of its cameras'
 ``/i24/<cam>/image/compressed`` topics (:class:`~i24_msgs_py.nodes.player.VideoFolder`).
-A truncated bag or a chunk that fails its CRC is reported (``--strict``: refused).  The first
+``--redactions FILE`` fills the file's virtual masks black in every camera image before it
+goes out (the source's mask: no unmasked pixel reaches a topic).  A truncated bag or a
+chunk that fails its CRC is reported (``--strict``: refused).  The first
 SIGINT / SIGTERM, at any moment (start-up too), stops playing cleanly; a second one kills.
 """
 
@@ -55,6 +57,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--topics", nargs="+", default=(), help="only these topics")
     p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds until every topic has a subscriber")
+    p.add_argument("--redactions", type=Path, metavar="FILE", help="fill the virtual masks "
+                   "of this redactions file black in every camera image before it is "
+                   "published (i24_redact; seed App. 8)")
     p.add_argument("--strict", action="store_true", help="refuse a truncated bag or a chunk "
                    "that fails its CRC (default: play what is readable and warn)")
     return p
@@ -74,7 +79,7 @@ def _play(argv: Sequence[str] | None) -> int:
     from rclpy.signals import SignalHandlerOptions
 
     from i24_msgs_py.bag import BagReader
-    from i24_msgs_py.nodes.player import Player, PlayOptions, VideoFolder
+    from i24_msgs_py.nodes.player import MaskedBag, Player, PlayOptions, VideoFolder
 
     options = PlayOptions(rate=args.rate, start_offset=args.start, duration=args.duration,
                           loop=args.loop, clock_hz=args.clock, topics=tuple(args.topics),
@@ -82,8 +87,11 @@ def _play(argv: Sequence[str] | None) -> int:
     rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     try:
         with stop.interrupting():
-            reader = (VideoFolder(args.video) if args.video
-                      else BagReader(args.bag, strict=args.strict))
+            masks = _virtual_masks(args.redactions) if args.redactions else None
+            reader: Any = (VideoFolder(args.video, at_source=masks) if args.video
+                           else BagReader(args.bag, strict=args.strict))
+            if masks is not None and args.bag is not None:
+                reader = MaskedBag(reader, masks)
             player = Player(reader, options, lambda: stop.requested)
         _run(player)
     finally:
@@ -92,6 +100,15 @@ def _play(argv: Sequence[str] | None) -> int:
         print(f"{PROG}: warning: {problem}", file=sys.stderr)
     print(f"{PROG}: published {player.published} messages from {reader.path}", flush=True)
     return 0
+
+
+def _virtual_masks(path: Path) -> Any:
+    """The frame hook that fills the file's virtual masks (i24_redact, a package above this
+    one: loaded only when asked for)."""
+    from i24_redact.polygons import read_redactions
+    from i24_redact.redactor import Redactor
+
+    return Redactor(plan=read_redactions(path)).mask
 
 
 def _run(player: Player) -> None:

@@ -14,11 +14,12 @@ from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CompressedImage
 
@@ -26,9 +27,9 @@ from i24_msgs_py.bag import BagReader, RawMessage
 from i24_msgs_py.convert import RCLPY
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.nodes.ros_types import message_class
-from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, image_topic
+from i24_msgs_py.topics import HOMOGRAPHY_TOPIC, camera_of_topic, image_topic
 
-__all__ = ["PlayOptions", "Player", "VideoFolder"]
+__all__ = ["MaskedBag", "PlayOptions", "Player", "VideoFolder"]
 
 _NS = 1_000_000_000
 _LATCHED_TOPICS = {HOMOGRAPHY_TOPIC}
@@ -71,7 +72,7 @@ class Player(Node):
     """Publishes the messages of a :class:`BagReader` (or a :class:`VideoFolder`) on their
     topics with bag timing."""
 
-    def __init__(self, reader: BagReader | VideoFolder, options: PlayOptions,
+    def __init__(self, reader: BagReader | VideoFolder | MaskedBag, options: PlayOptions,
                  stop: Callable[[], bool] | None = None) -> None:
         super().__init__("i24_player")
         self.reader, self.options = reader, options
@@ -210,6 +211,45 @@ class VideoFolder:
             msg.header.stamp, msg.header.frame_id = _ros_time(frame.stamp_ns), camera
             yield RawMessage(image_topic(camera), _IMAGE_TYPE, frame.stamp_ns,
                              serialize_message(msg))
+
+
+class MaskedBag:
+    """A :class:`BagReader` whose camera images pass through ``at_source`` before they are
+    played (the virtual masks of an i24_redact plan: no unmasked pixel reaches a topic).
+
+    Images of cameras ``at_source`` leaves alone (it returns the same array) keep their
+    bytes; the others are re-encoded as JPEG of ``jpeg_quality``.
+    """
+
+    def __init__(self, reader: BagReader,
+                 at_source: Callable[[str, int, np.ndarray], np.ndarray],
+                 jpeg_quality: int = 90) -> None:
+        self.reader, self.at_source, self.jpeg_quality = reader, at_source, jpeg_quality
+        self.path, self.problems = reader.path, reader.problems
+
+    def topics(self) -> dict[str, str]:
+        return self.reader.topics()
+
+    def messages(self, topics: Iterable[str] | None = None
+                 ) -> Generator[RawMessage, None, None]:
+        from i24_i24v.video import encode_jpeg
+
+        for raw in self.reader.messages(topics):
+            camera = camera_of_topic(raw.topic)
+            if raw.msgtype != _IMAGE_TYPE or camera is None or raw.topic != image_topic(camera):
+                yield raw
+                continue
+            msg = deserialize_message(raw.data, CompressedImage)
+            image = cv2.imdecode(np.frombuffer(bytes(msg.data), np.uint8), cv2.IMREAD_COLOR)
+            if image is None:
+                raise I24Error(f"{self.path}: {raw.topic}: an image that is not a readable "
+                               "JPEG")
+            masked = self.at_source(camera, raw.log_time_ns, image)
+            if masked is image:
+                yield raw
+                continue
+            msg.data = array.array("B", encode_jpeg(masked, self.jpeg_quality))
+            yield RawMessage(raw.topic, raw.msgtype, raw.log_time_ns, serialize_message(msg))
 
 
 def _ros_time(stamp_ns: int):

@@ -4,12 +4,15 @@ Per camera of ``cameras``: subscribes ``/i24/<cam>/image/compressed`` (the raw f
 ``/i24/<cam>/boxes_image`` (the detector's boxes), and publishes
 ``/i24/<cam>/image/redacted`` (``sensor_msgs/CompressedImage``, JPEG): the frame with the
 plates of the boxes of its stamp blacked out, and the redactions file's virtual masks and
-active polygons applied (:class:`i24_redact.redactor.Redactor`).  An image waits up to
-``boxes_wait_s`` for its boxes (they may come before or after it); then it is dropped
-(``images_dropped_no_boxes``), or published with masks and polygons only where
-``publish_without_boxes`` is set (``images_without_boxes``).  /diagnostics counts
-``images_in``, ``images_out``, ``plates``, ``masks``, ``polygons_blurred``,
-``polygons_filled`` and the latency from capture to publication.
+active polygons applied (:class:`i24_redact.redactor.Redactor`).  An image goes out once
+the boxes of its stamp and (``bridge``) of the camera's next frame are in: a vehicle the
+detector missed in this frame but found in the frames before and after is covered too
+(:mod:`i24_redact.bridging`; one frame of latency).  An image waits up to ``boxes_wait_s``;
+then it goes out with what there is, or, where its own boxes never came, is dropped
+(``images_dropped_no_boxes``; ``publish_without_boxes``: out with masks and polygons only).
+/diagnostics counts ``images_in``, ``images_out``, ``plates``, ``boxes_bridged``,
+``masks``, ``polygons_blurred``, ``polygons_filled`` and the latency from capture to
+publication.
 
 Parameters: :mod:`i24_redact.redactor_params` (defaults ``config/redactor.param.yaml``).
 A bad parameter or redactions file: one line on stderr, exit code 2.
@@ -20,11 +23,9 @@ from __future__ import annotations
 import functools
 import sys
 import time
-from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage
 
@@ -40,6 +41,7 @@ from i24_msgs_py.topics import (
     qos_profile,
     redacted_image_topic,
 )
+from i24_redact.bridging import Boxes, with_bridged
 from i24_redact.polygons import RedactionPlan, read_redactions
 from i24_redact.redactor import Redactor
 from i24_redact.redactor_params import NODE_NAME, PROG, RedactorSettings
@@ -56,16 +58,38 @@ def _stamp_ns(msg: Any) -> int:
 
 
 class _Camera:
-    """One camera's images and boxes waiting for each other, by stamp."""
+    """One camera's images waiting for boxes, and its recent boxes, by stamp.
+
+    An image goes out once the boxes of its own stamp and of a later one are in (the later
+    frame's boxes bridge a vehicle the detector missed in this one), in stamp order.
+    """
 
     def __init__(self) -> None:
-        self.images: OrderedDict[int, tuple[float, CompressedImage]] = OrderedDict()
-        self.boxes: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self.images: dict[int, tuple[float, CompressedImage]] = {}
+        self.boxes: dict[int, Boxes] = {}
 
-    def add_boxes(self, stamp: int, corners: np.ndarray, classes: np.ndarray) -> None:
-        self.boxes[stamp] = (corners, classes)
-        while len(self.boxes) > _KEEP_BOXES:
-            self.boxes.popitem(last=False)
+    def add_boxes(self, stamp: int, boxes: Boxes) -> None:
+        self.boxes[stamp] = boxes
+        for old in sorted(self.boxes)[:-_KEEP_BOXES]:
+            del self.boxes[old]
+
+    def neighbours(self, stamp: int) -> tuple[Boxes | None, Boxes | None]:
+        """The boxes of the nearest stamps before and after ``stamp``, where there are."""
+        before = [s for s in self.boxes if s < stamp]
+        after = [s for s in self.boxes if s > stamp]
+        return (self.boxes[max(before)] if before else None,
+                self.boxes[min(after)] if after else None)
+
+    def ready(self, bridging: bool) -> list[int]:
+        """The waiting stamps that can go out now, oldest first (stopping at one that
+        cannot: the output stays in stamp order)."""
+        newest = max(self.boxes, default=-1)
+        out = []
+        for stamp in sorted(self.images):
+            if stamp not in self.boxes or (bridging and newest <= stamp):
+                break
+            out.append(stamp)
+        return out
 
 
 class RedactorNode(Node):
@@ -95,12 +119,8 @@ class RedactorNode(Node):
 
     def on_image(self, cam: str, msg: CompressedImage) -> None:
         self.diag.count("images_in")
-        stamp = _stamp_ns(msg)
-        mine = self.cams[cam]
-        if stamp in mine.boxes:
-            self._publish(cam, stamp, msg, mine.boxes.pop(stamp))
-        else:
-            mine.images[stamp] = (time.monotonic(), msg)
+        self.cams[cam].images[_stamp_ns(msg)] = (time.monotonic(), msg)
+        self._release(cam)
 
     def on_boxes(self, cam: str, msg: ImageBoxes) -> None:
         try:
@@ -108,28 +128,39 @@ class RedactorNode(Node):
         except I24Error:
             self.diag.count("malformed_boxes")
             return
+        self.cams[cam].add_boxes(boxes.stamp_ns, (boxes.corners, boxes.classes))
+        self._release(cam)
+
+    def _release(self, cam: str) -> None:
         mine = self.cams[cam]
-        waiting = mine.images.pop(boxes.stamp_ns, None)
-        if waiting is not None:
-            self._publish(cam, boxes.stamp_ns, waiting[1], (boxes.corners, boxes.classes))
-        else:
-            mine.add_boxes(boxes.stamp_ns, boxes.corners, boxes.classes)
+        for stamp in mine.ready(self.settings.bridge):
+            self._publish(cam, stamp)
 
     def sweep(self) -> None:
-        """Images whose boxes did not come within ``boxes_wait_s``: drop or publish."""
+        """Images that waited ``boxes_wait_s``: out with what there is, or dropped where
+        their own boxes never came (unless ``publish_without_boxes``)."""
         limit = time.monotonic() - self.settings.boxes_wait_s
         for cam, mine in self.cams.items():
-            while mine.images and next(iter(mine.images.values()))[0] < limit:
-                stamp, (_, msg) = mine.images.popitem(last=False)
-                if self.settings.publish_without_boxes:
-                    self.diag.count("images_without_boxes")
-                    self._publish(cam, stamp, msg, None)
+            for stamp in sorted(mine.images):
+                if mine.images[stamp][0] >= limit:
+                    break
+                if stamp in mine.boxes or self.settings.publish_without_boxes:
+                    self._publish(cam, stamp)
                 else:
+                    del mine.images[stamp]
                     self.diag.count("images_dropped_no_boxes")
 
-    def _publish(self, cam: str, stamp: int, msg: CompressedImage,
-                 boxes: tuple[np.ndarray, np.ndarray] | None) -> None:
-        corners, classes = boxes if boxes is not None else (None, None)
+    def _publish(self, cam: str, stamp: int) -> None:
+        mine = self.cams[cam]
+        _, msg = mine.images.pop(stamp)
+        now = mine.boxes.get(stamp)
+        if now is None:
+            self.diag.count("images_without_boxes")
+        bridged = 0
+        if self.settings.bridge:
+            before, after = mine.neighbours(stamp)
+            now, bridged = with_bridged(before, now, after)
+        corners, classes = now if now is not None else (None, None)
         try:
             data, done = self.redactor.redact_jpeg(cam, stamp, bytes(msg.data), corners,
                                                    classes)
@@ -142,6 +173,7 @@ class RedactorNode(Node):
         self.pubs[cam].publish(out)
         for key, n in done.counts().items():
             self.diag.count(key, n)
+        self.diag.count("boxes_bridged", bridged)
         self.diag.count("images_out")
         self.diag.latency_from(stamp)
 
