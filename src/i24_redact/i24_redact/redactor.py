@@ -4,8 +4,8 @@ Per frame (seed App. 7-8): the polygons active at the frame's stamp in ``blur`` 
 box-blurred (one blur of their bounding rectangle); then the ``fill`` polygons and every
 plate region of the frame's boxes (:mod:`i24_redact.plates`) are filled black, each whole
 (overlaps included), and the virtual masks (made once per camera and frame size, grown to
-whole JPEG blocks so that they decode to exactly 0) are set to 0.  The caller's image is never changed.  On JPEG bytes,
-:meth:`Redactor.redact_jpeg` decodes once and encodes once.
+whole JPEG blocks so that they decode to exactly 0) are set to 0.  The caller's image is
+never changed.  On JPEG bytes, :meth:`Redactor.redact_jpeg` decodes once and encodes once.
 """
 
 from __future__ import annotations
