@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from i24_redact.bridging import bridge_missed, with_bridged
+from i24_redact.bridging import BridgeConfig, bridge_missed, with_bridged
 
 
 def _box(x: float, y: float = 100.0, size: float = 40.0) -> np.ndarray:
@@ -34,9 +34,22 @@ def test_with_bridged_adds_to_the_frames_own_boxes() -> None:
     before = (np.stack([_box(100)]), np.array([2], np.uint8))
     after = (np.stack([_box(120)]), np.array([2], np.uint8))
     own = (np.stack([_box(500)]), np.array([1], np.uint8))
-    (corners, classes), n = with_bridged(before, own, after)  # type: ignore[misc]
+    (corners, classes), n = with_bridged([before], own, [after])  # type: ignore[misc]
     assert n == 1 and classes.tolist() == [1, 2]
     np.testing.assert_allclose(corners[1], _box(110))
-    assert with_bridged(None, own, after) == (own, 0)
-    (alone, cls), n = with_bridged(before, None, after)  # type: ignore[misc]
+    assert with_bridged([], own, [after]) == (own, 0)
+    (alone, cls), n = with_bridged([before], None, [after])  # type: ignore[misc]
     assert n == 1 and cls.tolist() == [2]
+
+
+def test_a_two_frame_miss_is_interpolated_at_its_place() -> None:
+    """Found at k-2 (x 100) and k+1 (x 130), missed at k-1 and k: frame k is x 120."""
+    k_minus_2 = (np.stack([_box(100)]), np.array([3], np.uint8))
+    k_plus_1 = (np.stack([_box(130)]), np.array([3], np.uint8))
+    empty = (np.zeros((0, 8, 2)), np.zeros(0, np.uint8))
+    (corners, _), n = with_bridged([empty, k_minus_2], None, [k_plus_1])  # type: ignore[misc]
+    assert n == 1
+    np.testing.assert_allclose(corners[0], _box(120))
+    none, n = with_bridged([empty, k_minus_2], None, [k_plus_1],
+                           BridgeConfig(max_missed=1))
+    assert (none, n) == (None, 0)

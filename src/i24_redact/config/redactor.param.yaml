@@ -7,8 +7,8 @@ redactor:
     - ''
     redactions: ''
     plates: true
-    margin_ft: 0.4
-    margin_px: 2.0
+    margin_ft: 0.6
+    margin_px: 3.0
     jpeg_quality: 90
     bridge: true
     boxes_wait_s: 1.0

@@ -1,11 +1,13 @@
 """Boxes for the vehicles the detector missed in one frame but found on either side of it.
 
 A plate is only covered where its vehicle has a box, so every frame the detector misses a
-vehicle in leaves its plate readable.  Misses are mostly single frames (noise, a passing
-occlusion), so the boxes of frame k-1 are paired with those of frame k+1 (one-to-one, by
-the distance of their centres, gated by the boxes' size) and each pair with no box of
-frame k near its midpoint adds the midpoint box (the mean of the two boxes' corners: a
-vehicle moves nearly uniformly over 0.2 s) to frame k.
+vehicle in leaves its plate readable.  Misses are mostly short (noise, a passing
+occlusion), so the boxes of a frame k-a before are paired with those of a frame k+b after
+(one-to-one, by the distance of their centres, gated by the boxes' size and the gap) and
+each pair with no box of frame k near its interpolation adds the interpolated box (corners
+``(b * before + a * after) / (a + b)``: a vehicle moves nearly uniformly over a few tenths
+of a second) to frame k.  Pairs are tried nearest first, (1, 1) then (1, 2) and (2, 1), up
+to ``max_missed`` frames missed in a row.
 """
 
 from __future__ import annotations
@@ -19,6 +21,9 @@ from i24_msgs_py.settings import check_settings, setting
 
 __all__ = ["Boxes", "BridgeConfig", "bridge_missed", "with_bridged"]
 
+Boxes = tuple[np.ndarray, np.ndarray]
+_EMPTY: Boxes = (np.zeros((0, 8, 2)), np.zeros(0, np.uint8))
+
 
 @dataclass(frozen=True)
 class BridgeConfig:
@@ -28,6 +33,8 @@ class BridgeConfig:
     pair_gate: float = setting(0.6, gt=0.0, le=5.0)
     #: a frame-k box this close to a pair's midpoint is that vehicle: nothing is added
     found_gate: float = setting(0.3, gt=0.0, le=5.0)
+    #: the longest run of frames a vehicle may be missed in and still be bridged
+    max_missed: int = setting(2, ge=1, le=5)
 
     def __post_init__(self) -> None:
         check_settings(self)
@@ -38,49 +45,59 @@ def _centres_and_sizes(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return corners.mean(axis=1), np.linalg.norm(span, axis=1)
 
 
-def bridge_missed(before: tuple[np.ndarray, np.ndarray], now: np.ndarray,
-                  after: tuple[np.ndarray, np.ndarray],
-                  config: BridgeConfig = BridgeConfig()) -> tuple[np.ndarray, np.ndarray]:
+def bridge_missed(before: Boxes, now: np.ndarray, after: Boxes,
+                  config: BridgeConfig = BridgeConfig(), gap: tuple[int, int] = (1, 1)
+                  ) -> Boxes:
     """The boxes to add to frame k: ``(corners (J, 8, 2) px, classes (J,))``.
 
     Args:
-        before, after: frames k-1 and k+1, each ``(corners (M, 8, 2) px, classes (M,))``.
-        now: frame k's corners (N, 8, 2) px.
+        before, after: frames k-a and k+b, each ``(corners (M, 8, 2) px, classes (M,))``.
+        now: frame k's corners (N, 8, 2) px.  gap: (a, b) frames.
     """
     (a, cls_a), (b, _) = before, after
-    empty = (np.zeros((0, 8, 2)), np.zeros(0, np.uint8))
     if len(a) == 0 or len(b) == 0:
-        return empty
-    ca, sa = _centres_and_sizes(np.asarray(a, np.float64))
-    cb, sb = _centres_and_sizes(np.asarray(b, np.float64))
+        return _EMPTY
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    ca, sa = _centres_and_sizes(a)
+    cb, sb = _centres_and_sizes(b)
     dist = np.linalg.norm(ca[:, None] - cb[None], axis=-1)
-    gate = config.pair_gate * np.minimum(sa[:, None], sb[None])
+    gate = config.pair_gate * 0.5 * sum(gap) * np.minimum(sa[:, None], sb[None])
     cost = np.where(dist <= gate, dist, 1e9)
     ia, ib = linear_sum_assignment(cost)
     ok = cost[ia, ib] < 1e9
     ia, ib = ia[ok], ib[ok]
-    mid = 0.5 * (np.asarray(a, np.float64)[ia] + np.asarray(b, np.float64)[ib])
+    t = gap[0] / sum(gap)
+    mid = (1.0 - t) * a[ia] + t * b[ib]
     if len(now) and len(mid):
         cm, sm = _centres_and_sizes(mid)
         cn, _ = _centres_and_sizes(np.asarray(now, np.float64))
         near = np.linalg.norm(cm[:, None] - cn[None], axis=-1).min(axis=1)
         keep = near > config.found_gate * sm
         mid, ia = mid[keep], ia[keep]
-    return mid, np.asarray(cls_a)[ia]
+    return mid, np.asarray(cls_a, np.uint8)[ia]
 
 
-Boxes = tuple[np.ndarray, np.ndarray]
-
-
-def with_bridged(before: Boxes | None, now: Boxes | None, after: Boxes | None,
+def with_bridged(before: list[Boxes], now: Boxes | None, after: list[Boxes],
                  config: BridgeConfig = BridgeConfig()) -> tuple[Boxes | None, int]:
-    """Frame k's boxes with the bridged ones added, and how many were added (``None``: no
-    boxes of frame k and none bridged)."""
-    own = now if now is not None else (np.zeros((0, 8, 2)), np.zeros(0, np.uint8))
-    if before is None or after is None:
+    """Frame k's boxes with the bridged ones added, and how many were added.
+
+    Args:
+        before, after: the boxes of frames k-1, k-2, ... and k+1, k+2, ..., nearest first
+            (as many as there are).  now: frame k's (None: none came).
+    Returns:
+        ``(boxes, added)``; boxes None where frame k has none and none were bridged.
+    """
+    corners = [np.asarray((now or _EMPTY)[0], np.float64)]
+    classes = [np.asarray((now or _EMPTY)[1], np.uint8)]
+    pairs = sorted(((i, j) for i in range(1, len(before) + 1)
+                    for j in range(1, len(after) + 1) if i + j - 1 <= config.max_missed),
+                   key=lambda g: (sum(g), g[1]))
+    for i, j in pairs:
+        add, cls = bridge_missed(before[i - 1], np.concatenate(corners), after[j - 1], config,
+                                 (i, j))
+        corners.append(add)
+        classes.append(cls)
+    added = sum(len(c) for c in corners[1:])
+    if added == 0:
         return now, 0
-    corners, classes = bridge_missed(before, own[0], after, config)
-    if len(corners) == 0:
-        return now, 0
-    return (np.concatenate([np.asarray(own[0], np.float64), corners]),
-            np.concatenate([np.asarray(own[1], np.uint8), classes.astype(np.uint8)])), len(corners)
+    return (np.concatenate(corners), np.concatenate(classes)), added

@@ -6,19 +6,33 @@ levels per px).  A plate covered black has none inside (its cover reaches beyond
 that is only partly covered keeps the energy of the strokes left.  ``LEGIBLE_EDGE_ENERGY``
 separates the two on the simulator's plates: the unredacted ones that are big enough to
 carry characters (``MIN_PLATE_PX2``) exceed it, the road and the vehicles' bodies do not.
+
+:func:`score_plates` compares a simulated bag's frames before and after redaction at every
+plate the simulator drew (``truth.npz``'s ``plate_*``, ``render.plates``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
+
 import cv2
 import numpy as np
 
-__all__ = ["LEGIBLE_EDGE_ENERGY", "MIN_PLATE_PX2", "edge_energy", "quad_areas"]
+from i24_msgs_py.bag import BagReader
+from i24_msgs_py.errors import I24Error
+from i24_msgs_py.topics import camera_of_topic, image_topic
 
-#: grey levels per px: above it a region shows strokes
+__all__ = ["LEGIBLE_EDGE_ENERGY", "MIN_PLATE_PX2", "MIN_VISIBLE", "PlateScore", "edge_energy",
+           "quad_areas", "score_plates"]
+
+#: grey levels per px: above it a region shows strokes (the simulator's plates at >= 16 px^2:
+#: 1st percentile 69; the road and bodies under a plate-sized window: 99th percentile 29)
 LEGIBLE_EDGE_ENERGY = 40.0
-#: px^2: smaller plates hold no characters at all (a 6-character plate needs ~4 px a glyph)
-MIN_PLATE_PX2 = 24.0
+#: px^2: smaller plates are a smudge of a few pixels
+MIN_PLATE_PX2 = 16.0
+#: a plate counts as visible when no nearer vehicle covers more than this of it
+MIN_VISIBLE = 0.9
 
 
 def quad_areas(quads: np.ndarray) -> np.ndarray:
@@ -48,3 +62,59 @@ def edge_energy(image: np.ndarray, quads: np.ndarray) -> np.ndarray:
         if inside.any():
             out[k] = float(magnitude[y0:y1, x0:x1][inside].mean())
     return out
+
+
+@dataclass(frozen=True)
+class PlateScore:
+    """Plates of a simulated bag before and after redaction.
+
+    Attributes:
+        visible: plates drawn >= ``MIN_PLATE_PX2`` and >= ``MIN_VISIBLE`` uncovered.
+        legible: of those, the ones whose raw edge energy exceeds ``LEGIBLE_EDGE_ENERGY``.
+        still_legible: of those, the ones that still exceed it after redaction.
+    """
+
+    visible: int
+    legible: int
+    still_legible: int
+
+    @property
+    def redacted_fraction(self) -> float:
+        """Share of the legible plates that redaction made illegible."""
+        return 1.0 - self.still_legible / max(self.legible, 1)
+
+
+def _frames(bag: Path, cameras: list[str]) -> dict[tuple[int, int], np.ndarray]:
+    """(camera index, frame number of that camera) -> BGR image."""
+    out, seen = {}, dict.fromkeys(range(len(cameras)), 0)
+    reader = BagReader(bag)
+    for raw, msg in reader.read([image_topic(c) for c in cameras]):
+        cam = cameras.index(camera_of_topic(raw.topic) or "")
+        image = cv2.imdecode(np.asarray(msg.data, np.uint8), cv2.IMREAD_COLOR)
+        if image is None:
+            raise I24Error(f"{bag}: {raw.topic}: an image that is not a readable JPEG")
+        out[(cam, seen[cam])] = image
+        seen[cam] += 1
+    return out
+
+
+def score_plates(raw_bag: str | Path, redacted_bag: str | Path) -> PlateScore:
+    """Score ``redacted_bag`` against the simulated ``raw_bag`` (with ``render.plates`` and
+    every frame rendered) it was redacted from."""
+    raw_bag = Path(raw_bag)
+    with np.load(raw_bag / "truth.npz") as truth:
+        if "plate_quads" not in truth:
+            raise I24Error(f"{raw_bag}: truth.npz has no plates (simulate with render.plates)")
+        quads, cam, frame = truth["plate_quads"], truth["plate_camera"], truth["plate_frame"]
+        shown = (truth["plate_visible"] >= MIN_VISIBLE) & (quad_areas(quads) >= MIN_PLATE_PX2)
+        cameras = [str(c) for c in truth["camera_ids"]]
+    before, after = _frames(raw_bag, cameras), _frames(Path(redacted_bag), cameras)
+    e0, e1 = np.zeros(len(quads)), np.zeros(len(quads))
+    for key, image in before.items():
+        rows = np.flatnonzero((cam == key[0]) & (frame == key[1]) & shown)
+        if len(rows):
+            e0[rows] = edge_energy(image, quads[rows])
+            e1[rows] = edge_energy(after[key], quads[rows])
+    legible = shown & (e0 > LEGIBLE_EDGE_ENERGY)
+    return PlateScore(int(shown.sum()), int(legible.sum()),
+                      int((legible & (e1 > LEGIBLE_EDGE_ENERGY)).sum()))

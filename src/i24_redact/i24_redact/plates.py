@@ -56,10 +56,13 @@ PLATE_SPECS: dict[VehicleClass, PlateSpec] = {
 class PlateConfig:
     """How much to cover around the nominal plate."""
 
-    #: grown on each side in ft: plates sit +-0.25 ft from the class's position
-    margin_ft: float = setting(0.4, ge=0.0, le=5.0)
-    #: then grown in px on each side: the boxes' corner error
-    margin_px: float = setting(2.0, ge=0.0, le=50.0)
+    #: grown on each side in ft: plates sit +-0.25 ft from the class's position, and the
+    #: face's size in ft is the class's mean.  Measured on scenarios/privacy.yaml's
+    #: detections: margins (0.4 ft, 2 px) cover 94.8 % of the legible plates, (0.6, 3)
+    #: 95.9 %, (1.0, 4) 96.2 %
+    margin_ft: float = setting(0.6, ge=0.0, le=5.0)
+    #: then every edge moved out this far (px): the boxes' corner error
+    margin_px: float = setting(3.0, ge=0.0, le=50.0)
     #: faces with a shoelace area below this (px^2, > 0: slightly turned away) count as seen
     edge_on_px2: float = setting(2.0, ge=0.0)
 

@@ -6,8 +6,8 @@ the boxes of the same camera and stamp (the detector's ``/i24/<cam>/boxes_image`
 default).  Beside it: ``redactions.json`` (the plan applied, so it travels with the data)
 and ``redaction_report.json`` (what was covered, per camera).  An image with no boxes of its
 stamp gets the masks and polygons only, and is counted (``images_without_boxes``).  A
-vehicle the detector missed in one frame but found in the frames before and after is
-covered from the midpoint of those two boxes (:mod:`i24_redact.bridging`,
+vehicle the detector missed for a frame or two but found in the frames before and after is
+covered from the interpolation of those boxes (:mod:`i24_redact.bridging`,
 ``boxes_bridged``).
 """
 
@@ -84,9 +84,10 @@ class _BoxIndex:
             return now, 0
         s = self.stamps.get(cam, np.zeros(0, np.int64))
         i = int(np.searchsorted(s, stamp))
-        before = self.boxes.get((cam, int(s[i - 1]))) if i > 0 else None
         j = i + 1 if i < len(s) and s[i] == stamp else i
-        after = self.boxes.get((cam, int(s[j]))) if j < len(s) else None
+        n = bridge.max_missed
+        before = [self.boxes[(cam, int(t))] for t in s[max(i - n, 0):i][::-1]]
+        after = [self.boxes[(cam, int(t))] for t in s[j:j + n]]
         return with_bridged(before, now, after, bridge)
 
 

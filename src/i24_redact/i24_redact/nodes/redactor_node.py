@@ -6,8 +6,8 @@ Per camera of ``cameras``: subscribes ``/i24/<cam>/image/compressed`` (the raw f
 plates of the boxes of its stamp blacked out, and the redactions file's virtual masks and
 active polygons applied (:class:`i24_redact.redactor.Redactor`).  An image goes out once
 the boxes of its stamp and (``bridge``) of the camera's next frame are in: a vehicle the
-detector missed in this frame but found in the frames before and after is covered too
-(:mod:`i24_redact.bridging`; one frame of latency).  An image waits up to ``boxes_wait_s``;
+detector missed in this frame (or in this one and the one before) but found in the frames
+around is covered too (:mod:`i24_redact.bridging`; one frame of latency).  An image waits up to ``boxes_wait_s``;
 then it goes out with what there is, or, where its own boxes never came, is dropped
 (``images_dropped_no_boxes``; ``publish_without_boxes``: out with masks and polygons only).
 /diagnostics counts ``images_in``, ``images_out``, ``plates``, ``boxes_bridged``,
@@ -41,7 +41,7 @@ from i24_msgs_py.topics import (
     qos_profile,
     redacted_image_topic,
 )
-from i24_redact.bridging import Boxes, with_bridged
+from i24_redact.bridging import Boxes, BridgeConfig, with_bridged
 from i24_redact.polygons import RedactionPlan, read_redactions
 from i24_redact.redactor import Redactor
 from i24_redact.redactor_params import NODE_NAME, PROG, RedactorSettings
@@ -73,12 +73,11 @@ class _Camera:
         for old in sorted(self.boxes)[:-_KEEP_BOXES]:
             del self.boxes[old]
 
-    def neighbours(self, stamp: int) -> tuple[Boxes | None, Boxes | None]:
-        """The boxes of the nearest stamps before and after ``stamp``, where there are."""
-        before = [s for s in self.boxes if s < stamp]
-        after = [s for s in self.boxes if s > stamp]
-        return (self.boxes[max(before)] if before else None,
-                self.boxes[min(after)] if after else None)
+    def neighbours(self, stamp: int, n: int) -> tuple[list[Boxes], list[Boxes]]:
+        """The boxes of up to ``n`` stamps before and after ``stamp``, nearest first."""
+        before = sorted((s for s in self.boxes if s < stamp), reverse=True)[:n]
+        after = sorted(s for s in self.boxes if s > stamp)[:n]
+        return [self.boxes[s] for s in before], [self.boxes[s] for s in after]
 
     def ready(self, bridging: bool) -> list[int]:
         """The waiting stamps that can go out now, oldest first (stopping at one that
@@ -102,6 +101,7 @@ class RedactorNode(Node):
             raise ParameterError(f"node {self.get_name()}: parameter 'cameras' is required")
         plan = read_redactions(s.redactions) if s.redactions else RedactionPlan()
         self.redactor = Redactor(s.redactor_config(), plan)
+        self.bridge = BridgeConfig()
         self.diag = Diagnostics(self)
         self.cams = {cam: _Camera() for cam in s.cameras}
         qos = qos_profile(QosKind.STREAM)
@@ -158,8 +158,8 @@ class RedactorNode(Node):
             self.diag.count("images_without_boxes")
         bridged = 0
         if self.settings.bridge:
-            before, after = mine.neighbours(stamp)
-            now, bridged = with_bridged(before, now, after)
+            before, after = mine.neighbours(stamp, self.bridge.max_missed)
+            now, bridged = with_bridged(before, now, after, self.bridge)
         corners, classes = now if now is not None else (None, None)
         try:
             data, done = self.redactor.redact_jpeg(cam, stamp, bytes(msg.data), corners,
