@@ -28,7 +28,8 @@ class CameraView:
             whose reference x lies in the side's extent (``whole_frame``: every drawn box);
             ``corners``, ``depth``, ``range_ft``, ``visible`` and ``direction`` are (M,) /
             (M, 8, 2) for them.
-        visible: (M,) fraction of the box's image hull not hidden by nearer drawn boxes.
+        visible: (M,) fraction of the box's image hull (its part in the image) not hidden by
+            nearer drawn boxes.
     """
 
     drawn: np.ndarray
@@ -41,8 +42,11 @@ class CameraView:
     direction: np.ndarray
 
 
-def _visible_fraction(corners: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Per box (drawn far to near), the share of its hull pixels that end up its own.
+def _visible_fraction(corners: np.ndarray, width: int, height: int,
+                      inside: np.ndarray) -> np.ndarray:
+    """Per box (drawn far to near), the share of its hull pixels in the image that end up
+    its own (a box cut by the image border is not hidden by it: ``inside`` (D,) False
+    boxes count only their hull's part inside the image).
 
     OpenCV fills one convex polygon per box (there is no vectorized polygon fill); at a
     quarter of the image resolution this costs a few microseconds a box.
@@ -51,9 +55,14 @@ def _visible_fraction(corners: np.ndarray, width: int, height: int) -> np.ndarra
     labels = np.zeros((h, w), dtype=np.int32)
     area = np.zeros(len(corners))
     pts = np.round(corners * _MASK_SCALE).astype(np.int32)
+    frame = np.array([[0, 0], [w, 0], [w, h], [0, h]], np.float32)
     for i in range(len(corners)):
         hull = cv2.convexHull(pts[i])
-        area[i] = max(cv2.contourArea(hull), 1.0)
+        if inside[i]:
+            area[i] = max(cv2.contourArea(hull), 1.0)
+        else:
+            cut, _ = cv2.intersectConvexConvex(hull.astype(np.float32), frame)
+            area[i] = max(cut, 1.0)
         cv2.fillConvexPoly(labels, hull, i + 1)
     own = np.bincount(labels.ravel(), minlength=len(corners) + 1)[1:]
     return np.clip(own / area, 0.0, 1.0)
@@ -79,7 +88,7 @@ def project_view(camera: PinholeCamera, corners_world: np.ndarray, direction: np
     for d, (lo, hi, _, _) in extent.items():
         in_extent |= (direction[drawn] == d) & (x[drawn] >= lo) & (x[drawn] <= hi)
     truth = np.ones(len(drawn), bool) if whole_frame else inside & in_extent
-    visible = _visible_fraction(corners, camera.width, camera.height)[truth]
+    visible = _visible_fraction(corners, camera.width, camera.height, inside)[truth]
     rows = drawn[truth]
     ground = corners_world[rows, :4, :2].mean(axis=1)
     return CameraView(drawn, corners, rows, corners[truth], depth[rows].mean(axis=1),

@@ -7,8 +7,9 @@ plates of the boxes of its stamp blacked out, and the redactions file's virtual 
 active polygons applied (:class:`i24_redact.redactor.Redactor`).  An image goes out once
 the boxes of its stamp and (``bridge``) of the camera's next frame are in: a vehicle the
 detector missed in this frame (or in this one and the one before) but found in the frames
-around is covered too (:mod:`i24_redact.bridging`; one frame of latency).  An image waits up to ``boxes_wait_s``;
-then it goes out with what there is, or, where its own boxes never came, is dropped
+around is covered too (:mod:`i24_redact.bridging`; one frame of latency).  An image waits
+up to ``boxes_wait_s``; then it goes out with what there is, or, where its own boxes never
+came, is dropped
 (``images_dropped_no_boxes``; ``publish_without_boxes``: out with masks and polygons only).
 /diagnostics counts ``images_in``, ``images_out``, ``plates``, ``boxes_bridged``,
 ``masks``, ``polygons_blurred``, ``polygons_filled`` and the latency from capture to
