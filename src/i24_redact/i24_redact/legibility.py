@@ -13,6 +13,7 @@ plate the simulator drew (``truth.npz``'s ``plate_*``, ``render.plates``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,11 +85,12 @@ class PlateScore:
         return 1.0 - self.still_legible / max(self.legible, 1)
 
 
-def _frames(bag: Path, cameras: list[str]) -> dict[tuple[int, int], np.ndarray]:
+def _frames(bag: Path, cameras: list[str], topic: Callable[[str], str] = image_topic
+            ) -> dict[tuple[int, int], np.ndarray]:
     """(camera index, frame number of that camera) -> BGR image."""
     out, seen = {}, dict.fromkeys(range(len(cameras)), 0)
     reader = BagReader(bag)
-    for raw, msg in reader.read([image_topic(c) for c in cameras]):
+    for raw, msg in reader.read([topic(c) for c in cameras]):
         cam = cameras.index(camera_of_topic(raw.topic) or "")
         image = cv2.imdecode(np.asarray(msg.data, np.uint8), cv2.IMREAD_COLOR)
         if image is None:
@@ -98,8 +100,10 @@ def _frames(bag: Path, cameras: list[str]) -> dict[tuple[int, int], np.ndarray]:
     return out
 
 
-def score_plates(raw_bag: str | Path, redacted_bag: str | Path) -> PlateScore:
-    """Score ``redacted_bag`` against the simulated ``raw_bag`` (with ``render.plates`` and
+def score_plates(raw_bag: str | Path, redacted_bag: str | Path,
+                 topic: Callable[[str], str] = image_topic) -> PlateScore:
+    """Score ``redacted_bag`` (its images on ``topic(camera)``: the redactor node records
+    ``redacted_image_topic``) against the simulated ``raw_bag`` (with ``render.plates`` and
     every frame rendered) it was redacted from."""
     raw_bag = Path(raw_bag)
     with np.load(raw_bag / "truth.npz") as truth:
@@ -108,7 +112,10 @@ def score_plates(raw_bag: str | Path, redacted_bag: str | Path) -> PlateScore:
         quads, cam, frame = truth["plate_quads"], truth["plate_camera"], truth["plate_frame"]
         shown = (truth["plate_visible"] >= MIN_VISIBLE) & (quad_areas(quads) >= MIN_PLATE_PX2)
         cameras = [str(c) for c in truth["camera_ids"]]
-    before, after = _frames(raw_bag, cameras), _frames(Path(redacted_bag), cameras)
+    before, after = _frames(raw_bag, cameras), _frames(Path(redacted_bag), cameras, topic)
+    if len(after) != len(before):
+        raise I24Error(f"{redacted_bag}: {len(after)} frames, but {raw_bag} has "
+                       f"{len(before)}")
     e0, e1 = np.zeros(len(quads)), np.zeros(len(quads))
     for key, image in before.items():
         rows = np.flatnonzero((cam == key[0]) & (frame == key[1]) & shown)

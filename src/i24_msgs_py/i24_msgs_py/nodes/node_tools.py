@@ -171,19 +171,20 @@ def _spin(node: N, executor: Executor, stop: StopSignals,
 
 
 def wait_for_subscriptions(topics: Sequence[str], timeout_s: float = 60.0,
-                           settle_s: float = 1.5) -> bool:
-    """Block until every topic has a subscriber and a publisher on the graph (every link of
-    a pipeline, recorder included), then ``settle_s`` more: the graph shows endpoints a
-    little before they have matched each other.  So a replay started next loses nothing.
-    Uses its own rclpy context."""
+                           settle_s: float = 1.5, subscribers: int = 1,
+                           publishers: int = 1) -> bool:
+    """Block until every topic has ``subscribers`` subscribers and ``publishers``
+    publishers on the graph (every link of a pipeline, recorder included), then ``settle_s``
+    more: the graph shows endpoints a little before they have matched each other.  So a
+    replay started next loses nothing.  Uses its own rclpy context."""
     context = rclpy.Context()
     rclpy.init(args=[], context=context)
     node = rclpy.create_node("i24_wait_for_subscriptions", context=context)
     try:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            if all(node.count_subscribers(t) > 0 and node.count_publishers(t) > 0
-                   for t in topics):
+            if all(node.count_subscribers(t) >= subscribers
+                   and node.count_publishers(t) >= publishers for t in topics):
                 time.sleep(settle_s)
                 return True
             time.sleep(0.05)

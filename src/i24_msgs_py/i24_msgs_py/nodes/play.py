@@ -57,6 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--topics", nargs="+", default=(), help="only these topics")
     p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds until every topic has a subscriber")
+    p.add_argument("--subscribers", type=int, default=1, metavar="N",
+                   help="with --wait-for-subscribers: until every topic has N (default 1)")
     p.add_argument("--redactions", type=Path, metavar="FILE", help="fill the virtual masks "
                    "of this redactions file black in every camera image before it is "
                    "published (i24_redact; seed App. 8)")
@@ -83,7 +85,8 @@ def _play(argv: Sequence[str] | None) -> int:
 
     options = PlayOptions(rate=args.rate, start_offset=args.start, duration=args.duration,
                           loop=args.loop, clock_hz=args.clock, topics=tuple(args.topics),
-                          wait_for_subscribers=args.wait_for_subscribers)
+                          wait_for_subscribers=args.wait_for_subscribers,
+                          subscribers=args.subscribers)
     rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     try:
         with stop.interrupting():

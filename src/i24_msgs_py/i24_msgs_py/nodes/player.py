@@ -48,7 +48,8 @@ class PlayOptions:
         clock_hz: publish ``/clock`` at this rate (0 = not at all).
         topics: only these topics (empty = all).
         wait_for_subscribers: before playing, wait up to this many seconds until every topic
-            has a subscriber (0 = do not wait).
+            has ``subscribers`` matched subscribers (0 = do not wait).
+        subscribers: how many (a topic several nodes take: a detector, the redactor, ...).
     """
 
     rate: float = 1.0
@@ -58,6 +59,7 @@ class PlayOptions:
     clock_hz: float = 0.0
     topics: tuple[str, ...] = ()
     wait_for_subscribers: float = 0.0
+    subscribers: int = 1
 
     def __post_init__(self) -> None:
         if not self.rate > 0:
@@ -66,6 +68,8 @@ class PlayOptions:
             if getattr(self, name) < 0:
                 raise I24Error(f"--{name.replace('_', '-')} must be >= 0, got "
                                f"{getattr(self, name)}")
+        if self.subscribers < 1:
+            raise I24Error(f"--subscribers must be >= 1, got {self.subscribers}")
 
 
 class Player(Node):
@@ -103,7 +107,8 @@ class Player(Node):
         """Wait (at most ``options.wait_for_subscribers`` s) until every topic is subscribed."""
         deadline = time.monotonic() + self.options.wait_for_subscribers
         while time.monotonic() < deadline and not self.stopped:
-            if all(p.get_subscription_count() > 0 for p in self._pubs.values()):
+            if all(p.get_subscription_count() >= self.options.subscribers
+                   for p in self._pubs.values()):
                 return True
             time.sleep(0.02)
         return False
