@@ -76,10 +76,10 @@ def _block_mask(polys: list[np.ndarray], height: int, width: int, block: int) ->
         cv2.fillPoly(mask, [poly], 1, cv2.LINE_8, _SHIFT)
     if block <= 1:
         return mask.astype(bool)
-    mask = cv2.dilate(mask, np.ones((2 * _MASK_GROW_PX + 1,) * 2, np.uint8))
+    grown = cv2.dilate(mask, np.ones((2 * _MASK_GROW_PX + 1,) * 2, np.uint8))
     hb, wb = -(-height // block), -(-width // block)
     padded = np.zeros((hb * block, wb * block), np.uint8)
-    padded[:height, :width] = mask
+    padded[:height, :width] = grown
     blocks = padded.reshape(hb, block, wb, block).max(axis=(1, 3))
     return np.repeat(np.repeat(blocks, block, 0), block, 1)[:height, :width].astype(bool)
 

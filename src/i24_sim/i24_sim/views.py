@@ -88,7 +88,7 @@ def project_view(camera: PinholeCamera, corners_world: np.ndarray, direction: np
     for d, (lo, hi, _, _) in extent.items():
         in_extent |= (direction[drawn] == d) & (x[drawn] >= lo) & (x[drawn] <= hi)
     truth = np.ones(len(drawn), bool) if whole_frame else inside & in_extent
-    visible = _visible_fraction(corners, camera.width, camera.height, inside)[truth]
+    visible = _visible_fraction(corners, camera.width, camera.height, np.asarray(inside))[truth]
     rows = drawn[truth]
     ground = corners_world[rows, :4, :2].mean(axis=1)
     return CameraView(drawn, corners, rows, corners[truth], depth[rows].mean(axis=1),
