@@ -90,6 +90,8 @@ def test_masks_and_timed_polygons_on_every_frame(privacy_bag: Path, tmp_path: Pa
     assert json.loads((tmp_path / "out" / "redactions.json").read_text())["masks"]["P01C01"]
     others = BagReader(tmp_path / "out").message_counts()
     assert others == BagReader(privacy_bag).message_counts()            # nothing lost
+    for sidecar in ("calibration", "truth.npz", "manifest.json"):      # a stand-in folder
+        assert (tmp_path / "out" / sidecar).exists()
 
 
 @pytest.mark.parametrize(("doc", "message"), [

@@ -112,3 +112,20 @@ def test_polygons_in_other_pixels_are_scaled_to_the_frame() -> None:
     image = frame()
     out, _ = Redactor(plan=plan).redact("P03C01", 0, image)
     assert (out[_inside(HOUSE, image.shape[:2])] == 0).all()
+
+
+def test_surround_fill_covers_a_plate_with_the_paint_around_it() -> None:
+    from i24_redact.legibility import edge_energy
+    from i24_redact.plates import plate_regions
+
+    image = np.full((240, 320, 3), (30, 60, 170), np.uint8)        # a red vehicle face
+    box, cls = box_seen_from_behind(), np.array([VehicleClass.SEDAN])
+    quad = plate_regions(box, cls, PlateConfig(margin_ft=0.0, margin_px=0.0)).quads
+    plate = _inside(quad[0], image.shape[:2])
+    image[plate] = 235
+    image[plate & (np.arange(320)[None, :] % 3 == 0)] = 10          # characters: strokes
+    assert edge_energy(image, quad)[0] > 40
+    out, _ = redactor(plate_fill="surround").redact("P01C01", 0, image, box, cls)
+    assert (out[plate] == (30, 60, 170)).all() and edge_energy(out, quad)[0] == 0
+    black, _ = redactor().redact("P01C01", 0, image, box, cls)
+    assert (black[plate] == 0).all()

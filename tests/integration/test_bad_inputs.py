@@ -25,6 +25,7 @@ from i24_i24v.cli import main as i24v_main
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.bag import BagWriter
 from i24_msgs_py.topics import TRACKS_TOPIC
+from i24_redact.cli import main as redact_main
 from i24_sim.cli import main as sim_main
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
@@ -294,6 +295,15 @@ CASES: list[tuple[str, Main, str, str]] = [
     ("train-size", train_main, "{bag} --out {w}/m.pt --size 0 10", "argument --size"),
     ("eval-detector-every", eval_detector_main, "{w}/m.pt {bag} --every 0",
      "argument --every: must be >= 1"),
+    # i24-redact
+    ("redact-no-images", redact_main, "{bag} --out {w}/o1 --quiet",
+     "has no /i24/<cam>/image/compressed topics to redact"),
+    ("redact-no-bag", redact_main, "{w}/nothing --out {w}/o1", "nothing"),
+    ("redact-out-exists", redact_main, "{bag} --out {w}/existing", "exists already"),
+    ("redact-margin", redact_main, "{bag} --out {w}/o1 --margin-px -1",
+     "bad option: margin_px: must be in [0, 50], got -1.0"),
+    ("redact-polygons-missing", redact_main, "{bag} --out {w}/o1 --polygons {w}/none.json",
+     "none.json: cannot read"),
 ]
 
 

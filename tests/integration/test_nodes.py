@@ -178,6 +178,7 @@ def test_projector_takes_multi_camera_batches_as_their_frames(
     ("i24_track.nodes.roadway_projector:RoadwayProjector", "batch_max_messages", 0),
     ("i24_calib.nodes.homography_estimator:HomographyEstimator", "window_s", 0.1),
     ("i24_i24v.nodes.video_source:VideoSource", "wait_for_subscribers_s", 4000.0),
+    ("i24_redact.nodes.redactor_node:RedactorNode", "margin_px", 99.0),
 ])
 def test_nodes_refuse_out_of_range_parameters_by_name(ros: None, node: str, param: str,
                                                       value: object) -> None:
@@ -197,6 +198,7 @@ def test_nodes_refuse_out_of_range_parameters_by_name(ros: None, node: str, para
     ("i24_calib.estimator_params", ("EstimatorSettings",)),
     ("i24_detect.detector_params", ("DetectorSettings", "ModelSettings")),
     ("i24_i24v.video_source_params", ("VideoSourceSettings",)),
+    ("i24_redact.redactor_params", ("RedactorSettings",)),
 ])
 def test_parameter_files_load_into_ros_as_the_defaults(ros_domain: int, module: str,
                                                        settings: tuple[str, ...]) -> None:
@@ -260,3 +262,19 @@ def test_homography_server_serves_the_reference_without_series(
         assert node.on_request(request, GetHomography.Response()).found
     finally:
         node.destroy_node()
+
+
+def test_redactor_refuses_a_bad_redactions_file_and_no_cameras(ros: None,
+                                                               tmp_path: Path) -> None:
+    from i24_msgs_py.errors import ConfigError
+    from i24_msgs_py.nodes.node_tools import ParameterError
+    from i24_redact.nodes.redactor_node import RedactorNode
+
+    with pytest.raises(ParameterError, match="parameter 'cameras' is required"):
+        RedactorNode("redactor_no_cameras")
+    (tmp_path / "r.json").write_text('{"format": "i24-redactions", "masks": '
+                                     '{"P01C01": [[[0, 0], [1, 1]]]}}')
+    with pytest.raises(ConfigError, match=r"r\.json: masks\.P01C01\[0\]: a polygon needs"):
+        RedactorNode("redactor_bad_file", parameter_overrides=[
+            Parameter("cameras", value=["P01C01"]),
+            Parameter("redactions", value=str(tmp_path / "r.json"))])

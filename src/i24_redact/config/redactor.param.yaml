@@ -10,6 +10,7 @@ redactor:
     margin_ft: 0.6
     margin_px: 3.0
     jpeg_quality: 90
+    plate_fill: black
     bridge: true
     boxes_wait_s: 1.0
     publish_without_boxes: false

@@ -19,7 +19,7 @@ from i24_redact.bridging import BridgeConfig
 from i24_redact.plates import PlateConfig
 from i24_redact.polygons import RedactionPlan, read_redactions
 from i24_redact.redact_bag import BOX_SOURCES, redact_bag
-from i24_redact.redactor import Redactor, RedactorConfig
+from i24_redact.redactor import PLATE_FILLS, Redactor, RedactorConfig
 
 __all__ = ["main"]
 
@@ -42,6 +42,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--margin-px", type=float, default=PlateConfig().margin_px,
                    help="then by this (px)")
     p.add_argument("--jpeg-quality", type=int, default=RedactorConfig().jpeg_quality)
+    p.add_argument("--plate-fill", choices=PLATE_FILLS, default=RedactorConfig().plate_fill,
+                   help="cover plates black (the seed's) or with the colour around them")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -51,6 +53,7 @@ def _run(argv: Sequence[str] | None) -> int:
     plan = read_redactions(args.polygons) if args.polygons else RedactionPlan()
     try:
         config = RedactorConfig(plates=not args.no_plates, jpeg_quality=args.jpeg_quality,
+                                plate_fill=args.plate_fill,
                                 plate=PlateConfig(margin_ft=args.margin_ft,
                                                   margin_px=args.margin_px))
     except ConfigError as exc:

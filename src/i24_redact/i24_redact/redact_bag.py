@@ -4,16 +4,19 @@ The output bag holds every message of the input; each ``/i24/<cam>/image/compres
 image is replaced by its redacted copy (the unredacted images are not written), made with
 the boxes of the same camera and stamp (the detector's ``/i24/<cam>/boxes_image`` by
 default).  Beside it: ``redactions.json`` (the plan applied, so it travels with the data)
-and ``redaction_report.json`` (what was covered, per camera).  An image with no boxes of its
-stamp gets the masks and polygons only, and is counted (``images_without_boxes``).  A
-vehicle the detector missed for a frame or two but found in the frames before and after is
-covered from the interpolation of those boxes (:mod:`i24_redact.bridging`,
-``boxes_bridged``).
+and ``redaction_report.json`` (what was covered, per camera), and a copy of what else the
+input folder holds (an i24-sim scenario's ``calibration/``, ``truth.npz``,
+``manifest.json``): the redacted folder stands in for the input everywhere.  An image with
+no boxes of its stamp gets the masks and polygons only, and is counted
+(``images_without_boxes``).  A vehicle the detector missed for a frame or two but found in
+the frames before and after is covered from the interpolation of those boxes
+(:mod:`i24_redact.bridging`, ``boxes_bridged``).
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -115,6 +118,7 @@ def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
             else:
                 writer.write_raw(raw.topic, raw.log_time_ns, raw.data)
             result.messages += 1
+    _copy_sidecars(Path(bag), out)
     write_redactions(redactor.plan, out / "redactions.json")
     (out / "redaction_report.json").write_text(json.dumps(
         {"input": str(bag), "boxes": boxes, "images": result.images,
@@ -122,6 +126,20 @@ def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
          "totals": dict(result.totals()),
          "per_camera": {c: dict(v) for c, v in sorted(result.per_camera.items())}}, indent=1))
     return result
+
+
+def _copy_sidecars(bag: Path, out: Path) -> None:
+    """Copy what a bag folder holds beside the bag (an i24-sim scenario's calibration/,
+    truth.npz, manifest.json), so the redacted folder stands in for the input."""
+    if not bag.is_dir():
+        return
+    for entry in bag.iterdir():
+        if entry.suffix == ".mcap" or entry.name == "metadata.yaml" or (out / entry.name).exists():
+            continue
+        if entry.is_dir():
+            shutil.copytree(entry, out / entry.name)
+        else:
+            shutil.copy2(entry, out / entry.name)
 
 
 def _redacted(reader: BagReader, writer: BagWriter, raw, redactor: Redactor, frame_boxes,

@@ -19,11 +19,13 @@ import numpy as np
 from i24_msgs_py.classes import VehicleClass
 from i24_msgs_py.errors import FieldError, I24Error
 from i24_msgs_py.settings import check_settings, setting
-from i24_redact.plates import PlateConfig, plate_regions
+from i24_redact.plates import PlateConfig, grow_quads, plate_regions
 from i24_redact.polygons import RedactionPlan
 
-__all__ = ["FrameRedaction", "RedactionError", "Redactor", "RedactorConfig"]
+__all__ = ["PLATE_FILLS", "FrameRedaction", "RedactionError", "Redactor", "RedactorConfig"]
 
+PLATE_FILLS = ("black", "surround")
+_SURROUND_PX = 2.0  # how far outside a plate's cover its surround colour is sampled
 _SHIFT = 2        # fractional bits of the polygons' vertices for cv2.fillPoly
 _MASK_GROW_PX = 2  # a virtual mask's margin before it is snapped to blocks (JPEG chroma)
 
@@ -45,6 +47,10 @@ class RedactorConfig:
     #: exactly 0; 1: the polygon exactly (JPEG's ringing then leaves small values inside)
     mask_block_px: int = setting(16, ge=1, le=64)
     jpeg_quality: int = setting(90, ge=1, le=100)
+    #: what covers a plate: ``black`` (the seed's rectangle), or ``surround``: the median
+    #: colour of four points just outside the cover (the vehicle's own paint; no pixel of
+    #: the plate), which a detector trained on unredacted frames notices less
+    plate_fill: str = setting("black", choices=PLATE_FILLS)
 
     def __post_init__(self) -> None:
         check_settings(self)
@@ -84,8 +90,18 @@ def _block_mask(polys: list[np.ndarray], height: int, width: int, block: int) ->
     return np.repeat(np.repeat(blocks, block, 0), block, 1)[:height, :width].astype(bool)
 
 
-def _fill_black(out: np.ndarray, polygons: list[np.ndarray], quads: np.ndarray) -> None:
-    """Fill every polygon and convex quad (K, 4, 2) black, each one whole.
+def _surround_colours(image: np.ndarray, quads: np.ndarray) -> np.ndarray:
+    """(K, 3) the median colour of the four points ``_SURROUND_PX`` outside each quad."""
+    h, w = image.shape[:2]
+    pts = np.round(grow_quads(quads, _SURROUND_PX)).astype(int)
+    x, y = np.clip(pts[..., 0], 0, w - 1), np.clip(pts[..., 1], 0, h - 1)
+    return np.median(image[y, x], axis=1)
+
+
+def _fill_black(out: np.ndarray, polygons: list[np.ndarray], quads: np.ndarray,
+                colours: np.ndarray | None = None) -> None:
+    """Fill every polygon black and every convex quad (K, 4, 2) black or with its colour
+    (K, 3), each one whole.
 
     One ``cv2.fillPoly`` call over several polygons fills with the even-odd rule: where two
     overlap (a duplicate detection's plate, a plate inside a mask) the overlap stays open.
@@ -93,8 +109,9 @@ def _fill_black(out: np.ndarray, polygons: list[np.ndarray], quads: np.ndarray) 
     """
     for poly in _fixed(polygons):
         cv2.fillPoly(out, [poly], (0, 0, 0), cv2.LINE_8, _SHIFT)
-    for quad in _fixed(quads):
-        cv2.fillConvexPoly(out, quad, (0, 0, 0), cv2.LINE_8, _SHIFT)
+    fills = np.zeros((len(quads), 3)) if colours is None else colours
+    for quad, colour in zip(_fixed(quads), fills.tolist(), strict=True):
+        cv2.fillConvexPoly(out, quad, colour, cv2.LINE_8, _SHIFT)
 
 
 class Redactor:
@@ -143,7 +160,9 @@ class Redactor:
         out = image.copy()
         if blur:
             self._blur(out, blur)
-        _fill_black(out, fill, plates)
+        colours = (_surround_colours(image, plates)
+                   if self.config.plate_fill == "surround" and len(plates) else None)
+        _fill_black(out, fill, plates, colours)
         virtual = self._virtual_mask(camera_id, h, w)
         if virtual is not None:
             out[virtual] = 0

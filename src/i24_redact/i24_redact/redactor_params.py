@@ -13,7 +13,7 @@ from typing import Any
 from i24_msgs_py import param_files
 from i24_msgs_py.settings import check_settings, setting
 from i24_redact.plates import PlateConfig
-from i24_redact.redactor import RedactorConfig
+from i24_redact.redactor import PLATE_FILLS, RedactorConfig
 
 __all__ = ["NODE_NAME", "PROG", "RedactorSettings", "parameter_file", "parameter_schema"]
 
@@ -35,6 +35,9 @@ class RedactorSettings:
     margin_px: float = setting(_PLATE.margin_px, ge=0.0, le=50.0, doc="then by this (px)")
     jpeg_quality: int = setting(_REDACT.jpeg_quality, ge=1, le=100,
                                 doc="JPEG quality of the redacted images")
+    plate_fill: str = setting(_REDACT.plate_fill, choices=PLATE_FILLS,
+                              doc="cover plates black (the seed's) or with the colour "
+                              "around them (surround)")
     bridge: bool = setting(True, doc="also cover vehicles the detector missed in a frame "
                            "but found in the frames before and after (one frame of latency)")
     boxes_wait_s: float = setting(1.0, gt=0.0, le=60.0, doc="how long an image waits for "
@@ -49,6 +52,7 @@ class RedactorSettings:
 
     def redactor_config(self) -> RedactorConfig:
         return RedactorConfig(plates=self.plates, jpeg_quality=self.jpeg_quality,
+                              plate_fill=self.plate_fill,
                               plate=PlateConfig(margin_ft=self.margin_ft,
                                                 margin_px=self.margin_px))
 

@@ -1,0 +1,132 @@
+"""Benchmark: redaction speed at 1080p and the plates it leaves legible (figures, not a test).
+
+On ``scenarios/privacy.yaml`` (1080p frames, readable plates on every vehicle, 6 cameras,
+6 s), generated here once into ``--work``:
+
+  1. legibility: the share of the legible plates (>= 16 px^2, >= 90 % uncovered, raw edge
+     energy above ``LEGIBLE_EDGE_ENERGY``) that ``i24-redact`` makes illegible, with the
+     simulator's truth boxes, with its detections (one-frame bridging on / off);
+  2. speed, one OpenCV thread (``cv2.setNumThreads(1)``, "per core"): frames/s of
+     ``Redactor.redact`` on decoded 1080p frames (a virtual mask and the frame's plates) and
+     of ``redact_jpeg`` (one decode, the same, one encode), medians over ``--runs``.
+
+Targets (issue #20): >= 99 % of legible plates covered; >= 60 frames/s per core at 1080p for
+masks + plates.  Writes ``docs/figures/redaction.png``.
+
+    .venv/bin/python bench/bench_redact.py [--runs 5] [--work bags/bench_redact]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import statistics
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from i24_msgs_py.bag import BagReader
+from i24_msgs_py.topics import boxes_topic, image_topic
+from i24_redact.legibility import PlateScore, score_plates
+from i24_redact.polygons import CameraRedactions, RedactionPlan
+from i24_redact.redact_bag import redact_bag
+from i24_redact.redactor import Redactor
+from i24_sim.generate import generate
+from i24_sim.scenario import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+HOUSE = np.array([[1400, 100], [1900, 100], [1900, 400], [1400, 400]], float)
+
+
+def legibility(bag: Path, work: Path) -> dict[str, PlateScore]:
+    runs = {"truth boxes": {"boxes": "truth"}, "detections, bridged": {},
+            "detections, not bridged": {"bridge": None}}
+    out = {}
+    for name, kwargs in runs.items():
+        target = work / name.replace(" ", "_").replace(",", "")
+        shutil.rmtree(target, ignore_errors=True)
+        redact_bag(bag, target, Redactor(), progress=False, **kwargs)  # type: ignore[arg-type]
+        out[name] = score_plates(bag, target)
+        shutil.rmtree(target)
+    return out
+
+
+def speed(bag: Path, runs: int) -> dict[str, float]:
+    cv2.setNumThreads(1)
+    cam = "P01C01"
+    reader = BagReader(bag)
+    jpegs = [(raw.log_time_ns, bytes(msg.data)) for raw, msg in reader.read([image_topic(cam)])]
+    boxes = {a.stamp_ns: a for _, a in reader.arrays([boxes_topic(cam)])}
+    images = [cv2.imdecode(np.frombuffer(j, np.uint8), cv2.IMREAD_COLOR) for _, j in jpegs]
+    plan = RedactionPlan({cam: CameraRedactions(masks=(HOUSE,))})
+    redactor = Redactor(plan=plan)
+    rates: dict[str, list[float]] = {"redact (decoded)": [], "decode + redact + encode": []}
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        for (stamp, _), image in zip(jpegs, images, strict=True):
+            b = boxes[stamp]
+            redactor.redact(cam, stamp, image, b.corners, b.classes)
+        rates["redact (decoded)"].append(len(images) / (time.perf_counter() - t0))
+        t0 = time.perf_counter()
+        for stamp, data in jpegs:
+            b = boxes[stamp]
+            redactor.redact_jpeg(cam, stamp, data, b.corners, b.classes)
+        rates["decode + redact + encode"].append(len(jpegs) / (time.perf_counter() - t0))
+    plates = np.mean([len(boxes[s].classes) for s, _ in jpegs])
+    print(f"speed: {len(jpegs)} frames of {cam} at {images[0].shape[1]}x{images[0].shape[0]},"
+          f" {plates:.0f} boxes a frame, one virtual mask, one OpenCV thread")
+    return {k: statistics.median(v) for k, v in rates.items()}
+
+
+def figure(scores: dict[str, PlateScore], rates: dict[str, float], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    names = list(scores)
+    a.bar(names, [100 * s.redacted_fraction for s in scores.values()], color="tab:blue")
+    a.axhline(99, color="tab:red", ls="--", label="target 99 %")
+    a.set_ylim(85, 100.5)
+    a.set_ylabel("legible plates made illegible (%)")
+    a.set_title("scenarios/privacy.yaml: 1080p, 6 cameras, 6 s")
+    a.legend(loc="lower right")
+    b.bar(list(rates), list(rates.values()), color="tab:green")
+    b.axhline(60, color="tab:red", ls="--", label="target 60 frames/s")
+    b.set_ylabel("frames/s, one core (median)")
+    b.set_title("speed at 1080p: one mask + the frame's plates")
+    b.legend(loc="upper right")
+    for ax in (a, b):
+        ax.tick_params(axis="x", labelsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    print(f"figure: {path}")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--work", type=Path, default=REPO / "bags" / "bench_redact")
+    p.add_argument("--figure", type=Path, default=REPO / "docs" / "figures" / "redaction.png")
+    args = p.parse_args()
+    bag = args.work / "privacy"
+    if not bag.exists():
+        args.work.mkdir(parents=True, exist_ok=True)
+        generate(load_scenario(REPO / "scenarios" / "privacy.yaml"), 0, bag)
+    scores = legibility(bag, args.work)
+    print(f"{'boxes':26} {'visible':>8} {'legible':>8} {'left':>6} {'covered':>8}")
+    for name, s in scores.items():
+        print(f"{name:26} {s.visible:8d} {s.legible:8d} {s.still_legible:6d} "
+              f"{100 * s.redacted_fraction:7.2f}%")
+    rates = speed(bag, args.runs)
+    for name, rate in rates.items():
+        print(f"  {name:28} {rate:7.1f} frames/s  ({rate / 60:.2f}x the 60 frames/s target)")
+    figure(scores, rates, args.figure)
+
+
+if __name__ == "__main__":
+    main()
