@@ -8,7 +8,8 @@ On ``scenarios/privacy.yaml`` (1080p frames, readable plates on every vehicle, 6
      simulator's truth boxes, with its detections (one-frame bridging on / off);
   2. speed, one OpenCV thread (``cv2.setNumThreads(1)``, "per core"): frames/s of
      ``Redactor.redact`` on decoded 1080p frames (a virtual mask and the frame's plates) and
-     of ``redact_jpeg`` (one decode, the same, one encode), medians over ``--runs``.
+     of ``redact_jpeg`` (one decode, the same, one encode), and of OpenCV's JPEG decode and
+     encode alone, medians over ``--runs``.
 
 Targets (issue #20): >= 99 % of legible plates covered; >= 60 frames/s per core at 1080p for
 masks + plates.  Writes ``docs/figures/redaction.png``.
@@ -62,8 +63,18 @@ def speed(bag: Path, runs: int) -> dict[str, float]:
     images = [cv2.imdecode(np.frombuffer(j, np.uint8), cv2.IMREAD_COLOR) for _, j in jpegs]
     plan = RedactionPlan({cam: CameraRedactions(masks=(HOUSE,))})
     redactor = Redactor(plan=plan)
-    rates: dict[str, list[float]] = {"redact (decoded)": [], "decode + redact + encode": []}
+    rates: dict[str, list[float]] = {"redact (decoded)": [], "decode + redact + encode": [],
+                                     "decode only": [], "encode only": []}
+    quality = [cv2.IMWRITE_JPEG_QUALITY, redactor.config.jpeg_quality]
     for _ in range(runs):
+        t0 = time.perf_counter()
+        for _, data in jpegs:
+            cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        rates["decode only"].append(len(jpegs) / (time.perf_counter() - t0))
+        t0 = time.perf_counter()
+        for image in images:
+            cv2.imencode(".jpg", image, quality)
+        rates["encode only"].append(len(images) / (time.perf_counter() - t0))
         t0 = time.perf_counter()
         for (stamp, _), image in zip(jpegs, images, strict=True):
             b = boxes[stamp]
@@ -75,8 +86,10 @@ def speed(bag: Path, runs: int) -> dict[str, float]:
             redactor.redact_jpeg(cam, stamp, data, b.corners, b.classes)
         rates["decode + redact + encode"].append(len(jpegs) / (time.perf_counter() - t0))
     plates = np.mean([len(boxes[s].classes) for s, _ in jpegs])
-    print(f"speed: {len(jpegs)} frames of {cam} at {images[0].shape[1]}x{images[0].shape[0]},"
-          f" {plates:.0f} boxes a frame, one virtual mask, one OpenCV thread")
+    size = np.mean([len(data) for _, data in jpegs]) / 1e3
+    print(f"speed: {len(jpegs)} frames of {cam} at {images[0].shape[1]}x{images[0].shape[0]} "
+          f"({size:.0f} kB JPEG), {plates:.0f} boxes a frame, one virtual mask, one OpenCV "
+          "thread")
     return {k: statistics.median(v) for k, v in rates.items()}
 
 

@@ -98,6 +98,27 @@ def _surround_colours(image: np.ndarray, quads: np.ndarray) -> np.ndarray:
     return np.median(image[y, x], axis=1)
 
 
+@dataclass(frozen=True, eq=False)
+class _StaticMask:
+    """A camera's virtual masks at one frame size, ready to apply fast: the (H, W) bool
+    ``mask`` as row runs ``(y, x0, x1)`` (one ``memset`` each; a block-aligned mask is a few
+    hundred)."""
+
+    mask: np.ndarray
+    runs: tuple[tuple[int, int, int], ...]
+
+    @classmethod
+    def of(cls, mask: np.ndarray) -> _StaticMask:
+        edges = np.diff(np.pad(mask.astype(np.int8), ((0, 0), (1, 1))), axis=1)
+        ys, starts = np.nonzero(edges == 1)
+        _, ends = np.nonzero(edges == -1)      # row-major: the same order as the starts
+        return cls(mask, tuple(zip(ys.tolist(), starts.tolist(), ends.tolist(), strict=True)))
+
+    def apply(self, out: np.ndarray) -> None:
+        for y, x0, x1 in self.runs:
+            out[y, x0:x1] = 0
+
+
 def _fill_black(out: np.ndarray, polygons: list[np.ndarray], quads: np.ndarray,
                 colours: np.ndarray | None = None) -> None:
     """Fill every polygon black and every convex quad (K, 4, 2) black or with its colour
@@ -128,16 +149,17 @@ class Redactor:
                  ) -> None:
         self.config, self.class_sizes = config, class_sizes
         self.plan = plan if plan is not None else RedactionPlan()
-        self._masks: dict[tuple[str, int, int], np.ndarray | None] = {}   # static: made once
+        self._masks: dict[tuple[str, int, int], _StaticMask | None] = {}   # made once
 
-    def _virtual_mask(self, camera_id: str, height: int, width: int) -> np.ndarray | None:
-        """(H, W) bool of the camera's virtual masks at this frame size (None: none)."""
+    def _virtual_mask(self, camera_id: str, height: int, width: int) -> _StaticMask | None:
+        """The camera's virtual masks at this frame size (None: none); made once."""
         key = (camera_id, height, width)
         if key not in self._masks:
             mine = self.plan.for_camera(camera_id)
             scale = mine.scale_to(width, height)
-            self._masks[key] = (_block_mask([m * scale for m in mine.masks], height, width,
-                                            self.config.mask_block_px) if mine.masks else None)
+            self._masks[key] = (_StaticMask.of(_block_mask(
+                [m * scale for m in mine.masks], height, width, self.config.mask_block_px))
+                if mine.masks else None)
         return self._masks[key]
 
     def redact(self, camera_id: str, stamp_ns: int, image: np.ndarray,
@@ -165,7 +187,7 @@ class Redactor:
         _fill_black(out, fill, plates, colours)
         virtual = self._virtual_mask(camera_id, h, w)
         if virtual is not None:
-            out[virtual] = 0
+            virtual.apply(out)
         return out, FrameRedaction(len(plates), len(mine.masks), len(blur), len(fill))
 
     def mask(self, camera_id: str, stamp_ns: int, image: np.ndarray) -> np.ndarray:
@@ -175,7 +197,7 @@ class Redactor:
         if virtual is None:
             return image
         out = image.copy()
-        out[virtual] = 0
+        virtual.apply(out)
         return out
 
     def _plates(self, camera_id: str, corners: np.ndarray | None,
