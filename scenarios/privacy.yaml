@@ -1,5 +1,6 @@
 # Redaction's test scene (#20, seed App. 7): 1080p frames with readable licence plates on
-# every vehicle (render.plates: their truth in truth.npz), 2 poles x 3 cameras, 6 s at 10 fps.
+# every vehicle (render.plates: their truth in truth.npz), a house and people walking in one
+# camera (their truth: redactions.json beside the bag), 2 poles x 3 cameras, 6 s at 10 fps.
 # The plates' legibility before and after i24-redact is measured by bench/bench_redact.py.
 name: privacy
 duration_s: 6.0
@@ -25,5 +26,6 @@ render:
   jpeg_quality: 90
   noise_sigma: 2.0
   plates: true
+  house_camera: P01C02   # a house and 3 people walking on the shoulder (redactions.json)
 detections:
   whole_frame: true      # boxes of every vehicle in view (cut by the border too): their plates show

@@ -115,3 +115,33 @@ def test_bad_polygons_files_are_one_line_errors(privacy_bag: Path, tmp_path: Pat
     assert len(lines) == 1 and lines[0].startswith("i24-redact: error: ")
     assert __import__("re").search(message, lines[0]), lines[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_the_scenarios_redactions_hide_its_house_and_walkers(house_bag: Path,
+                                                              tmp_path: Path) -> None:
+    """The simulator writes the truth of what to hide as a redactions file: the house as a
+    virtual mask, each walker's swept region as a blur polygon over the frames it is in."""
+    from i24_redact.polygons import read_redactions
+
+    whole = read_redactions(house_bag / "redactions.json")
+    plan = whole.for_camera("P01C02")
+    assert whole.cameras() == ["P01C02"]
+    assert len(plan.masks) == 1 and len(plan.polygons) == 3        # the house, 3 walkers
+    redact_bag(house_bag, tmp_path / "out", Redactor(plan=whole), progress=False)
+    start = _start_ns(house_bag)
+    raw, out = _images(house_bag, "P01C02"), _images(tmp_path / "out", "P01C02")
+    house = _inside(plan.masks[0], raw[0][1].shape)
+    assert house.sum() > 5_000 and raw[0][1][house].mean() > 30     # the house is in view
+    blurred = 0
+    for (stamp, before), (_, after) in zip(raw, out, strict=True):
+        assert after[house].max() == 0
+        for poly in plan.polygons:
+            region = _inside(poly.points, before.shape)
+            t = (stamp - start) / NS
+            if not region.any():
+                continue                                           # walked out of view
+            want = cv2.blur(before, (41, 41)) if poly.start_s <= t <= poly.end_s else before
+            diff = np.abs(after[region].astype(int) - want[region].astype(int)).mean()
+            assert diff < 4.0, (t, diff)                          # JPEG's re-encoding only
+            blurred += poly.start_s <= t <= poly.end_s
+    assert blurred >= 10                                           # walker-frames blurred

@@ -50,3 +50,16 @@ def test_a_box_cut_by_the_image_border_is_not_hidden_by_it() -> None:
     inside = np.array([False])
     got = _visible_fraction(corners, 640, 480, inside)
     assert got[0] > 0.95
+
+
+def test_a_house_camera_that_is_not_in_the_scenario_is_named() -> None:
+    import pytest
+
+    from i24_sim.generate import generate
+    from i24_sim.scenario import ScenarioError, load_scenario
+
+    scenario = load_scenario(duration_s=1.0, road={"poles": 1, "cameras_per_pole": 1,
+                                                   "length_ft": 3000.0},
+                             render={"house_camera": "P07C03"})
+    with pytest.raises(ScenarioError, match="render.house_camera: no camera 'P07C03'"):
+        generate(scenario, 0, "/nonexistent/never_written", progress=False)

@@ -36,6 +36,7 @@ def privacy_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
     data = yaml.safe_load((REPO / "scenarios" / "privacy.yaml").read_text())
     data["duration_s"], data["road"]["cameras_per_pole"] = 2.0, 1
+    data["render"]["house_camera"] = ""
     bag = tmp_path_factory.mktemp("privacy_graph") / "bag"
     generate(load_scenario(**data), 0, bag, progress=False)
     return bag

@@ -10,6 +10,8 @@ Contents of the output folder ``OUT``:
 * ``truth.npz``: exact truth rows (roadway x, y and state plane ``state_x``, ``state_y`` of
   the back-bottom-centre), the instrumented ids and every camera's true P per frame; with
   ``render.plates``, every drawn licence plate (``plate_*``, :class:`i24_sim.plates.PlateLog`);
+* ``redactions.json`` (``render.house_camera``): the house and the walkers of that camera as
+  the redactions that hide them (:mod:`i24_sim.private`);
 * ``calibration/``: the reference calibration in i24_calib's own format;
 * ``manifest.json``: scenario, seed, versions, counts.
 Same scenario and seed give identical detections and truth.
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,14 +42,17 @@ from i24_msgs_py.topics import (
     image_topic,
     truth_boxes_topic,
 )
+from i24_redact.polygons import RedactionPlan, write_redactions
 from i24_sim.corridor import generate_corridor
 from i24_sim.detector_model import simulate_detections
 from i24_sim.drift import DriftModel
+from i24_sim.geometry import Site
 from i24_sim.gps import gps_positions, instrumented_vehicles
 from i24_sim.plates import PlateLog, plate_truth, plate_visibility
-from i24_sim.render import make_texture, render_frame
-from i24_sim.roadside import make_roadside
-from i24_sim.scenario import Scenario
+from i24_sim.private import PrivateScene, PrivateTruth, make_private_scene
+from i24_sim.render import GroundTexture, make_texture, render_frame
+from i24_sim.roadside import Roadside, make_roadside
+from i24_sim.scenario import Scenario, ScenarioError
 from i24_sim.site_setup import (
     GenerationResult,
     reference_for,
@@ -77,6 +83,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     site = site_for(scenario)
     drift = DriftModel(site, scenario.drift, seed)
     reference = reference_for(site, scenario, drift, seed)
+    private = _private_scenes(scenario, site, seed)     # a bad house camera fails here
     seconds["geometry"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     traj, stats = simulate_traffic(scenario, site, seed, progress)
@@ -87,8 +94,9 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     roadsides = ({c.camera_id: make_roadside(site, c, seed) for c in site.cameras}
                  if scenario.render.enabled and scenario.render.roadside else {})
     seconds["textures"] = time.perf_counter() - t0
-    plate_log = (PlateLog(traj.vid, seed) if scenario.render.enabled and scenario.render.plates
-                 else None)
+    scenery = _Scenery(textures, roadsides,
+                       PlateLog(traj.vid, seed) if scenario.render.enabled
+                       and scenario.render.plates else None, private)
     instrumented = instrumented_vehicles(traj, scenario.gps, seed)
     gps_rows = np.flatnonzero(np.isin(traj.vid, instrumented))
     gps_x, gps_y = gps_positions(traj, gps_rows, scenario.gps, scenario.fps, seed)
@@ -119,8 +127,7 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
             for ci, cam in enumerate(cams):
                 camera = drift.camera(cam.camera_id, k / scenario.fps)
                 true_p[ci, k] = camera.p
-                _write_camera_frame(writer, scenario, cam, camera,
-                                    (textures, roadsides, plate_log), traj, rows,
+                _write_camera_frame(writer, scenario, cam, camera, scenery, traj, rows,
                                     corners_world, stamp, seed, ci, k, counts)
             if counts["detections"] > before:   # the scored time range's ends (App. 6.1)
                 span = [span[0] if span else stamp, stamp]
@@ -128,7 +135,10 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     reference.save(out / "calibration")
     state, _ = site.roadway.roadway_to_state(traj.x, traj.y)  # back-bottom-centre, ft
     columns: dict[str, Any] = {f.name: getattr(traj, f.name) for f in dataclasses.fields(traj)}
-    columns.update(plate_log.arrays() if plate_log is not None else {})
+    columns.update(scenery.plates.arrays() if scenery.plates is not None else {})
+    if scenery.private:
+        write_redactions(RedactionPlan({c: truth.redactions(start_ns) for c, (_, truth)
+                                        in scenery.private.items()}), out / "redactions.json")
     np.savez_compressed(out / "truth.npz", **columns, state_x=state[:, 0],
                         state_y=state[:, 1], instrumented=instrumented,
                         camera_ids=np.array(site.camera_ids), true_p=true_p, fps=scenario.fps,
@@ -139,9 +149,32 @@ def generate(scenario: Scenario, seed: int, out: str | Path,
     return result
 
 
+@dataclass(frozen=True)
+class _Scenery:
+    """What frames are rendered with, per camera id: ground textures, roadside structures,
+    the plate log (render.plates) and the house camera's private scene with its truth."""
+
+    textures: dict[str, GroundTexture]
+    roadsides: dict[str, Roadside]
+    plates: PlateLog | None
+    private: dict[str, tuple[PrivateScene, PrivateTruth]]
+
+
+def _private_scenes(scenario: Scenario, site: Site, seed: int
+                    ) -> dict[str, tuple[PrivateScene, PrivateTruth]]:
+    name = scenario.render.house_camera
+    if not (scenario.render.enabled and name):
+        return {}
+    cam = next((c for c in site.cameras if c.camera_id == name), None)
+    if cam is None:
+        raise ScenarioError(f"render.house_camera: no camera {name!r} in the scenario")
+    scene = make_private_scene(site, cam, scenario.render.pedestrians, scenario.duration_s,
+                               seed)
+    return {name: (scene, PrivateTruth(scene))}
+
+
 def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
-                        scenery: tuple[dict, dict, PlateLog | None], traj: Trajectories,
-                        rows: np.ndarray,
+                        scenery: _Scenery, traj: Trajectories, rows: np.ndarray,
                         corners_world: np.ndarray, stamp: int, seed: int, ci: int, k: int,
                         counts: dict[str, int]) -> None:
     view = project_view(camera, corners_world, traj.direction[rows], traj.x[rows], cam.extent,
@@ -162,8 +195,8 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
         confidences=view.visible))
     counts["detections"] += len(det_cls)
     counts["truth"] += len(classes)
-    textures, roadsides, plate_log = scenery
-    if textures and k % scenario.render.every_n_frames == 0:
+    plate_log, private = scenery.plates, scenery.private.get(cam.camera_id)
+    if scenery.textures and k % scenario.render.every_n_frames == 0:
         drawn_cls = traj.cls[rows][view.drawn]
         plates = None
         if plate_log is not None:
@@ -173,9 +206,12 @@ def _write_camera_frame(writer: BagWriter, scenario: Scenario, cam, camera,
             plates = (regions, on.texts)
             plate_log.add(ci, k, vids, regions, plate_visibility(
                 view.drawn_corners, regions, (camera.height, camera.width)))
-        frame = render_frame(textures[cam.camera_id], camera, view.drawn_corners, drawn_cls,
-                             scenario.render, rng, k / scenario.fps, phase=ci,
-                             roadside=roadsides.get(cam.camera_id), plates=plates)
+        if private is not None:
+            private[1].add(camera, k / scenario.fps)
+        frame = render_frame(scenery.textures[cam.camera_id], camera, view.drawn_corners,
+                             drawn_cls, scenario.render, rng, k / scenario.fps, phase=ci,
+                             roadside=scenery.roadsides.get(cam.camera_id), plates=plates,
+                             private=None if private is None else private[0])
         privacy = scenario.artifacts.privacy_masks.get(cam.camera_id)
         if privacy is not None:
             cv2.fillPoly(frame, [np.round(np.array(privacy)).astype(np.int32)], (0, 0, 0))

@@ -18,6 +18,7 @@ from i24_calib.pinhole import PinholeCamera
 from i24_redact.plates import PlateRegions
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.plates import draw_plates
+from i24_sim.private import PrivateScene, draw_private
 from i24_sim.roadside import Roadside, draw_roadside
 from i24_sim.scenario import RenderConfig
 
@@ -94,17 +95,21 @@ def _surface(rx: np.ndarray, ry: np.ndarray, site: Site, rng: np.random.Generato
 def render_frame(texture: GroundTexture, camera: PinholeCamera, corners: np.ndarray,
                  classes: np.ndarray, cfg: RenderConfig, rng: np.random.Generator,
                  t: float = 0.0, phase: float = 0.0, roadside: Roadside | None = None,
-                 plates: tuple[PlateRegions, np.ndarray] | None = None) -> np.ndarray:
+                 plates: tuple[PlateRegions, np.ndarray] | None = None,
+                 private: PrivateScene | None = None) -> np.ndarray:
     """One BGR frame (H, W, 3) uint8: ground through P's road-plane homography, the
     ``roadside`` structures and their shadows at time ``t`` s, then the boxes (M, 8, 2) px
     (far first) as prisms: a shaded silhouette with a lit top face, and the box's
-    ``plates`` (regions, (M,) texts per box) on its visible end faces; then the
+    ``plates`` (regions, (M,) texts per box) on its visible end faces (the ``private``
+    house and walkers drawn before the boxes); then the
     illumination gain (``phase`` rad per camera), noise and blur."""
     to_image = camera.p[:, [0, 1, 3]] @ texture.to_state
     frame = cv2.warpPerspective(texture.image, to_image, (camera.width, camera.height),
                                 flags=cv2.INTER_LINEAR, borderValue=(120, 140, 150))
     if roadside is not None:
         frame = draw_roadside(frame, roadside, camera, cfg, t)
+    if private is not None:
+        draw_private(frame, private, camera, t)
     pts = np.round(corners * 4).astype(np.int32)  # 2 fractional bits
     for k, (box, cls) in enumerate(zip(pts, classes, strict=True)):  # far to near: painter's
         colour = CLASS_COLOURS[int(cls) % len(CLASS_COLOURS)]

@@ -29,7 +29,8 @@ from i24_calib.pinhole import PinholeCamera
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.scenario import RenderConfig
 
-__all__ = ["Roadside", "draw_roadside", "make_roadside", "shadow_quads", "sun_direction"]
+__all__ = ["Roadside", "draw_roadside", "make_roadside", "project_quads", "shadow_quads",
+           "sun_direction", "vertical_quads"]
 
 WALL_OFFSET_FT = 15.0     # sound wall beyond the EB edge line
 WALL_HEIGHT_FT = 14.0
@@ -57,7 +58,7 @@ class Roadside:
     layers: np.ndarray
 
 
-def _panels(a: np.ndarray, b: np.ndarray, height: float) -> np.ndarray:
+def vertical_quads(a: np.ndarray, b: np.ndarray, height: float) -> np.ndarray:
     """Quads (K, 4, 3) over the ground segments a[k] -> b[k] (K, 2), ``height`` ft tall."""
     z0, z1 = np.zeros((len(a), 1)), np.full((len(a), 1), height)
     return np.stack([np.hstack([a, z0]), np.hstack([b, z0]), np.hstack([b, z1]),
@@ -75,10 +76,10 @@ def make_roadside(site: Site, cam: SimCamera, seed: int) -> Roadside:
     wall_y = edge + WALL_OFFSET_FT   # roadway y is positive on the EB side
     a, _ = site.roadway.roadway_to_state(px, np.full(len(px), wall_y))
     b, _ = site.roadway.roadway_to_state(px + PANEL_FT, np.full(len(px), wall_y))
-    quads = [_panels(a, b, WALL_HEIGHT_FT)]
+    quads = [vertical_quads(a, b, WALL_HEIGHT_FT)]
     grey = rng.uniform(120, 200, len(px))
     colours = [np.column_stack([grey, grey * 0.97, grey * 0.93])]
-    quads.append(_panels(a, a + (b - a) * 0.06, WALL_HEIGHT_FT))    # dark joints
+    quads.append(vertical_quads(a, a + (b - a) * 0.06, WALL_HEIGHT_FT))    # dark joints
     colours.append(np.full((len(px), 3), 60.0))
     layers = [np.zeros(len(px), int), np.ones(len(px), int)]
     # light poles: in the median and beyond the EB shoulder, two faces each
@@ -89,7 +90,7 @@ def make_roadside(site: Site, cam: SimCamera, seed: int) -> Roadside:
         for dx, dy in ((half, 0.0), (0.0, half)):
             a, _ = site.roadway.roadway_to_state(lx - dx, np.full(len(lx), y - dy))
             b, _ = site.roadway.roadway_to_state(lx + dx, np.full(len(lx), y + dy))
-            quads.append(_panels(a, b, LIGHT_POLE_FT))
+            quads.append(vertical_quads(a, b, LIGHT_POLE_FT))
             colours.append(np.full((len(lx), 3), 150.0 + 40.0 * (dy > 0)))
             layers.append(np.full(len(lx), 2))
     return Roadside(np.concatenate(quads), np.concatenate(colours), np.concatenate(layers))
@@ -111,7 +112,7 @@ def shadow_quads(quads: np.ndarray, sun: np.ndarray) -> np.ndarray:
     return np.concatenate([quads[:, :2], ground], axis=1)
 
 
-def _image_polys(camera: PinholeCamera, pts: np.ndarray
+def project_quads(camera: PinholeCamera, pts: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Project (K, 4, 3) points: (K, 4, 2) int32 px with 2 fractional bits, (K,) whether
     every corner is in front of the camera, and (K,) the corners' mean depth (ft)."""
@@ -128,13 +129,13 @@ def draw_roadside(frame: np.ndarray, roadside: Roadside, camera: PinholeCamera,
     in; a new array."""
     out = frame.copy()
     q = roadside.quads
-    polys, front, _ = _image_polys(camera, shadow_quads(q, sun_direction(cfg, t)))
+    polys, front, _ = project_quads(camera, shadow_quads(q, sun_direction(cfg, t)))
     mask = np.zeros(out.shape[:2], np.uint8)
     for poly in polys[front]:
         cv2.fillConvexPoly(mask, cv2.convexHull(poly), 255, cv2.LINE_AA, 2)
     gain = 1.0 - (1.0 - SHADOW_GAIN) * mask[..., None] / 255.0
     out = (out * gain).astype(np.uint8)
-    polys, front, depth = _image_polys(camera, q)
+    polys, front, depth = project_quads(camera, q)
     for k in np.lexsort((-depth, roadside.layers)):
         if front[k]:
             cv2.fillConvexPoly(out, polys[k], roadside.colours[k].tolist(), cv2.LINE_AA, 2)

@@ -168,6 +168,10 @@ class RenderConfig:
     roadside: bool = False             # sound wall, light poles and their moving shadows
     #: readable licence plates on every vehicle's end faces (their truth in truth.npz)
     plates: bool = False
+    #: a camera whose view shows a house and people walking on the shoulder (their truth:
+    #: ``redactions.json`` beside the bag; i24_sim.private); empty: none
+    house_camera: str = ""
+    pedestrians: int = setting(3, ge=0, le=50)
     sun_azimuth_deg: float = 135.0     # at the start, clockwise from north
     sun_elevation_deg: float = setting(45.0, ge=5, le=90)
     sun_deg_per_hour: float = 15.0     # azimuth rate (Earth's rotation)
