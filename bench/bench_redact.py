@@ -107,7 +107,8 @@ def figure(scores: dict[str, PlateScore], rates: dict[str, float], path: Path) -
     a.set_ylabel("legible plates made illegible (%)")
     a.set_title("scenarios/privacy.yaml: 1080p, 6 cameras, 6 s")
     a.legend(loc="lower right")
-    b.bar(list(rates), list(rates.values()), color="tab:green")
+    labels = [k.replace(" + ", " +\n").replace(" (", "\n(") for k in rates]
+    b.bar(labels, list(rates.values()), color="tab:green")
     b.axhline(60, color="tab:red", ls="--", label="target 60 frames/s")
     b.set_ylabel("frames/s, one core (median)")
     b.set_title("speed at 1080p: one mask + the frame's plates")
