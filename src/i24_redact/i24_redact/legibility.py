@@ -23,9 +23,10 @@ import numpy as np
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.topics import camera_of_topic, image_topic
+from i24_redact.plates import signed_areas
 
 __all__ = ["LEGIBLE_EDGE_ENERGY", "MIN_PLATE_PX2", "MIN_VISIBLE", "PlateScore", "edge_energy",
-           "quad_areas", "score_plates"]
+           "quad_areas", "quad_pixels", "score_plates"]
 
 #: grey levels per px: above it a region shows strokes (the simulator's plates at >= 16 px^2:
 #: 1st percentile 69; the road and bodies under a plate-sized window: 99th percentile 29)
@@ -38,8 +39,7 @@ MIN_VISIBLE = 0.9
 
 def quad_areas(quads: np.ndarray) -> np.ndarray:
     """(K,) px^2 of quads (K, 4, 2) px."""
-    x, y = quads[..., 0], quads[..., 1]
-    return 0.5 * np.abs(np.sum(x * np.roll(y, -1, -1) - np.roll(x, -1, -1) * y, axis=-1))
+    return np.abs(signed_areas(quads))
 
 
 def edge_energy(image: np.ndarray, quads: np.ndarray) -> np.ndarray:
@@ -49,20 +49,29 @@ def edge_energy(image: np.ndarray, quads: np.ndarray) -> np.ndarray:
     gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3)
     gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3)
     magnitude = cv2.magnitude(gx, gy) / 4.0          # Sobel's 3x3 weights sum to 4
-    h, w = grey.shape
     out = np.zeros(len(quads))
     for k, quad in enumerate(quads):
-        x0, y0 = np.maximum(np.floor(quad.min(axis=0)).astype(int), 0)
-        x1, y1 = np.minimum(np.ceil(quad.max(axis=0)).astype(int) + 1, (w, h))
-        if x1 <= x0 or y1 <= y0:
-            continue
-        mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        cv2.fillConvexPoly(mask, np.round((quad - (x0, y0)) * 4).astype(np.int32), 1,
-                           cv2.LINE_8, 2)
-        inside = mask > 0
-        if inside.any():
-            out[k] = float(magnitude[y0:y1, x0:x1][inside].mean())
+        window = quad_pixels(quad, grey.shape)
+        if window is not None:
+            out[k] = float(magnitude[window[0]][window[1]].mean())
     return out
+
+
+def quad_pixels(quad: np.ndarray, shape: tuple[int, ...]
+                ) -> tuple[tuple[slice, slice], np.ndarray] | None:
+    """The pixels of a convex quad (4, 2) px in an image of ``shape`` (H, W, ...): its
+    bounding window (row and column slices) and the (h, w) bool of the window's pixels
+    inside it; None where it covers no pixel of the image."""
+    h, w = shape[:2]
+    x0, y0 = np.maximum(np.floor(quad.min(axis=0)).astype(int), 0)
+    x1, y1 = np.minimum(np.ceil(quad.max(axis=0)).astype(int) + 1, (w, h))
+    if x1 <= x0 or y1 <= y0:
+        return None
+    mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cv2.fillConvexPoly(mask, np.round((quad - (x0, y0)) * 4).astype(np.int32), 1,
+                       cv2.LINE_8, 2)
+    inside = mask > 0
+    return ((slice(y0, y1), slice(x0, x1)), inside) if inside.any() else None
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from i24_msgs_py.errors import ConfigError, FieldError
 from i24_msgs_py.settings import check_settings, setting
 
 __all__ = ["FACES", "PLATE_SPECS", "PlateConfig", "PlateRegions", "PlateSpec", "face_quads",
-           "facing_camera", "grow_quads", "plate_regions", "square_to_quad"]
+           "facing_camera", "grow_quads", "plate_regions", "signed_areas", "square_to_quad"]
 
 #: the end faces' corner indices, viewer-left-bottom first, counter-clockwise seen from outside
 FACES = {"rear": (3, 2, 6, 7), "front": (0, 1, 5, 4)}
@@ -96,14 +96,16 @@ def face_quads(corners: np.ndarray) -> np.ndarray:
     return corners[:, np.array([FACES["rear"], FACES["front"]])]
 
 
-def _shoelace(quads: np.ndarray) -> np.ndarray:
+def signed_areas(quads: np.ndarray) -> np.ndarray:
+    """(...,) px^2 shoelace areas of polygons (..., N, 2) px; negative: counter-clockwise on
+    the screen (y down)."""
     x, y = quads[..., 0], quads[..., 1]
     return 0.5 * np.sum(x * np.roll(y, -1, -1) - np.roll(x, -1, -1) * y, axis=-1)
 
 
 def facing_camera(quads: np.ndarray, edge_on_px2: float = 0.0) -> np.ndarray:
     """(...,) bool: the faces (..., 4, 2) px whose outside the camera sees."""
-    return _shoelace(quads) < edge_on_px2
+    return signed_areas(quads) < edge_on_px2
 
 
 def square_to_quad(quads: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from i24_redact.legibility import quad_areas, quad_pixels
 from i24_redact.plates import PlateConfig, PlateRegions, plate_regions
 
 __all__ = ["PLATE_JITTER_FT", "PlateLog", "VehiclePlates", "draw_plates", "plate_truth",
@@ -87,9 +88,7 @@ def plate_truth(corners: np.ndarray, classes: np.ndarray, plates: VehiclePlates
                 ) -> PlateRegions:
     """The exact quads of the plates on the visible end faces of boxes (M, 8, 2) px."""
     regions = plate_regions(corners, classes, _EXACT, offsets_ft=plates.offsets_ft)
-    x, y = regions.quads[..., 0], regions.quads[..., 1]
-    area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, -1) - np.roll(x, -1, -1) * y, axis=-1))
-    keep = area >= _MIN_PLATE_PX2
+    keep = quad_areas(regions.quads) >= _MIN_PLATE_PX2
     return PlateRegions(regions.quads[keep], regions.box[keep], regions.face[keep])
 
 
@@ -132,14 +131,7 @@ def plate_visibility(corners: np.ndarray, regions: PlateRegions, shape: tuple[in
         cv2.fillConvexPoly(label, cv2.convexHull(box), k + 1, cv2.LINE_8, 2)
     out = np.zeros(len(regions.box))
     for j, (quad, box) in enumerate(zip(regions.quads, regions.box, strict=True)):
-        x0, y0 = np.maximum(np.floor(quad.min(axis=0)).astype(int), 0)
-        x1, y1 = np.minimum(np.ceil(quad.max(axis=0)).astype(int) + 1, shape[::-1])
-        if x1 <= x0 or y1 <= y0:
-            continue
-        mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        cv2.fillConvexPoly(mask, np.round((quad - (x0, y0)) * 4).astype(np.int32), 1,
-                           cv2.LINE_8, 2)
-        inside = mask > 0
-        own = label[y0:y1, x0:x1][inside] == box + 1
-        out[j] = float(np.mean(own)) if inside.any() else 0.0
+        window = quad_pixels(quad, shape)
+        if window is not None:
+            out[j] = float(np.mean(label[window[0]][window[1]] == box + 1))
     return out
