@@ -119,9 +119,9 @@ class _StaticMask:
             out[y, x0:x1] = 0
 
 
-def _fill_black(out: np.ndarray, polygons: list[np.ndarray], quads: np.ndarray,
+def _cover(out: np.ndarray, polygons: list[np.ndarray], quads: np.ndarray,
                 colours: np.ndarray | None = None) -> None:
-    """Fill every polygon black and every convex quad (K, 4, 2) black or with its colour
+    """Cover every polygon black and every convex quad (K, 4, 2) black or with its colour
     (K, 3), each one whole.
 
     One ``cv2.fillPoly`` call over several polygons fills with the even-odd rule: where two
@@ -184,7 +184,7 @@ class Redactor:
             self._blur(out, blur)
         colours = (_surround_colours(image, plates)
                    if self.config.plate_fill == "surround" and len(plates) else None)
-        _fill_black(out, fill, plates, colours)
+        _cover(out, fill, plates, colours)
         virtual = self._virtual_mask(camera_id, h, w)
         if virtual is not None:
             virtual.apply(out)
@@ -222,7 +222,7 @@ class Redactor:
             return
         roi = out[y0:y1, x0:x1]
         mask = np.zeros(roi.shape[:2], np.uint8)
-        for poly in _fixed([p - (x0, y0) for p in polys]):   # each whole: see _fill_black
+        for poly in _fixed([p - (x0, y0) for p in polys]):   # each whole: see _cover
             cv2.fillPoly(mask, [poly], 255, cv2.LINE_8, _SHIFT)
         k = self.config.blur_px
         blurred = cv2.blur(roi, (k, k))
