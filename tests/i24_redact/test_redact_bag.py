@@ -145,3 +145,42 @@ def test_the_scenarios_redactions_hide_its_house_and_walkers(house_bag: Path,
             assert diff < 4.0, (t, diff)                          # JPEG's re-encoding only
             blurred += poly.start_s <= t <= poly.end_s
     assert blurred >= 10                                           # walker-frames blurred
+
+
+def test_a_release_video_folder_is_redacted_frame_by_frame(privacy_bag: Path,
+                                                           tmp_path: Path) -> None:
+    """``i24-redact VIDEO_DIR --boxes-bag BAG``: the release's mkv files, redacted under the
+    same names and timestamps; plates from the bag's boxes, the mask at its place."""
+    from i24_i24v.release_writer import write_release
+    from i24_i24v.video import read_video, release_videos, video_stamps
+    from i24_redact.legibility import LEGIBLE_EDGE_ENERGY, MIN_PLATE_PX2, edge_energy, quad_areas
+
+    write_release(privacy_bag, tmp_path / "release", progress=False)
+    plan = RedactionPlan({"P01C01": CameraRedactions(masks=(HOUSE,))})
+    write_redactions(plan, tmp_path / "redactions.json")
+    result = subprocess.run([str(BIN / "i24-redact"), str(tmp_path / "release" / "video"),
+                             "--out", str(tmp_path / "out"), "--boxes-bag", str(privacy_bag),
+                             "--polygons", str(tmp_path / "redactions.json"), "--quiet"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    raw = release_videos(tmp_path / "release" / "video")
+    done = release_videos(tmp_path / "out")
+    assert [p.name for p in done] == [p.name for p in raw]
+    for a, b in zip(raw, done, strict=True):
+        np.testing.assert_array_equal(video_stamps(a), video_stamps(b))
+    with np.load(privacy_bag / "truth.npz") as truth:
+        cam = [str(c) for c in truth["camera_ids"]].index("P01C01")
+        rows = (truth["plate_camera"] == cam) & (truth["plate_visible"] >= 0.9) \
+            & (quad_areas(truth["plate_quads"]) >= MIN_PLATE_PX2)
+        quads, frame_of = truth["plate_quads"][rows], truth["plate_frame"][rows]
+    house = _inside(HOUSE, (1080, 1920))
+    legible = [0, 0]
+    for k, (before, after) in enumerate(zip(read_video(raw[0]), read_video(done[0]),
+                                            strict=True)):
+        assert after.image[house].max() <= 12            # H.264 keeps black near black
+        mine = quads[frame_of == k]
+        legible[0] += int((edge_energy(before.image, mine) > LEGIBLE_EDGE_ENERGY).sum())
+        legible[1] += int((edge_energy(after.image, mine) > LEGIBLE_EDGE_ENERGY).sum())
+    assert legible[0] >= 100 and legible[1] <= 0.03 * legible[0], legible
+    report = json.loads((tmp_path / "out" / "redaction_report.json").read_text())
+    assert report["totals"]["images"] == 40 and report["totals"]["plates"] > 0

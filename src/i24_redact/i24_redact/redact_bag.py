@@ -33,7 +33,8 @@ from i24_redact.bridging import Boxes, BridgeConfig, with_bridged
 from i24_redact.polygons import write_redactions
 from i24_redact.redactor import Redactor
 
-__all__ = ["BOX_SOURCES", "DEFAULT_BRIDGE", "BagRedaction", "redact_bag"]
+__all__ = ["BOX_SOURCES", "DEFAULT_BRIDGE", "BagRedaction", "BoxIndex", "redact_bag",
+           "write_report"]
 
 _IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
 DEFAULT_BRIDGE = BridgeConfig()
@@ -66,10 +67,11 @@ def _image_cameras(reader: BagReader) -> list[str]:
     return cams
 
 
-class _BoxIndex:
-    """Every camera's boxes by stamp, and each stamp's neighbours (for bridging)."""
+class BoxIndex:
+    """Every camera's boxes in a bag by stamp, and each stamp's neighbours (for bridging)."""
 
-    def __init__(self, reader: BagReader, cams: list[str], source: str) -> None:
+    def __init__(self, reader: BagReader, cams: list[str], source: str = "detections"
+                 ) -> None:
         topics = {BOX_SOURCES[source](c): c for c in cams}
         self.boxes: dict[tuple[str, int], Boxes] = {}
         stamps: dict[str, list[int]] = defaultdict(list)
@@ -96,15 +98,17 @@ class _BoxIndex:
 
 def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
                boxes: str = "detections", progress: bool = True,
-               bridge: BridgeConfig | None = DEFAULT_BRIDGE) -> BagRedaction:
+               bridge: BridgeConfig | None = DEFAULT_BRIDGE,
+               boxes_bag: str | Path | None = None) -> BagRedaction:
     """Write ``out``: ``bag`` with its camera images redacted by ``redactor`` (``bridge``:
-    also cover the vehicles missed in one frame, :mod:`i24_redact.bridging`; None: not)."""
+    also cover the vehicles missed for a frame or two, :mod:`i24_redact.bridging`; None:
+    not), the plates from the boxes of ``boxes_bag`` (default ``bag`` itself)."""
     out = Path(out)
     if out.exists():
         raise BagError(out, "exists already; not overwriting")
     reader = BagReader(bag)
     cams = _image_cameras(reader)
-    index = _BoxIndex(reader, cams, boxes)
+    index = BoxIndex(BagReader(boxes_bag) if boxes_bag else reader, cams, boxes)
     images = set(map(image_topic, cams))
     result = BagRedaction(out)
     with BagWriter(out) as writer:
@@ -119,13 +123,20 @@ def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
                 writer.write_raw(raw.topic, raw.log_time_ns, raw.data)
             result.messages += 1
     _copy_sidecars(Path(bag), out)
-    write_redactions(redactor.plan, out / "redactions.json")
-    (out / "redaction_report.json").write_text(json.dumps(
-        {"input": str(bag), "boxes": boxes, "images": result.images,
-         "cameras_not_in_bag": sorted(set(redactor.plan.cameras()) - set(cams)),
+    write_report(result, redactor, bag, boxes, cams)
+    return result
+
+
+def write_report(result: BagRedaction, redactor: Redactor, source: str | Path, boxes: str,
+                 cams: list[str]) -> None:
+    """``redactions.json`` (the plan applied) and ``redaction_report.json`` into the
+    output folder."""
+    write_redactions(redactor.plan, result.out / "redactions.json")
+    (result.out / "redaction_report.json").write_text(json.dumps(
+        {"input": str(source), "boxes": boxes, "images": result.images,
+         "cameras_not_in_input": sorted(set(redactor.plan.cameras()) - set(cams)),
          "totals": dict(result.totals()),
          "per_camera": {c: dict(v) for c, v in sorted(result.per_camera.items())}}, indent=1))
-    return result
 
 
 def _copy_sidecars(bag: Path, out: Path) -> None:
