@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from i24_redact.bridging import BridgeConfig, bridge_missed, with_bridged
+from i24_redact.bridging import BridgeConfig, bridge_missed, class_votes, with_bridged
 
 
 def _box(x: float, y: float = 100.0, size: float = 40.0) -> np.ndarray:
@@ -53,3 +53,16 @@ def test_a_two_frame_miss_is_interpolated_at_its_place() -> None:
     none, n = with_bridged([empty, k_minus_2], None, [k_plus_1],
                            BridgeConfig(max_missed=1))
     assert (none, n) == (None, 0)
+
+
+def test_a_class_flipped_for_one_frame_gets_its_neighbours_plate_too() -> None:
+    before = (np.stack([_box(100), _box(300)]), np.array([0, 4], np.uint8))
+    now = (np.stack([_box(110), _box(310)]), np.array([4, 4], np.uint8))   # 0 flipped to 4
+    after = (np.stack([_box(120), _box(320)]), np.array([0, 4], np.uint8))
+    corners, classes = class_votes(before, now, after)
+    np.testing.assert_allclose(corners, [_box(110)])
+    assert classes.tolist() == [0]
+    (_, all_classes), n = with_bridged([before], now, [after])  # type: ignore[misc]
+    assert n == 1 and all_classes.tolist() == [4, 4, 0]
+    split = (before[0], np.array([0, 4], np.uint8)), (after[0], np.array([2, 4], np.uint8))
+    assert len(class_votes(split[0], now, split[1])[0]) == 0   # neighbours disagree: no vote
