@@ -18,6 +18,8 @@ from i24_redact.polygons import CameraRedactions, RedactionPlan, TimedPolygon, w
 from i24_redact.redact_bag import redact_bag
 from i24_redact.redactor import Redactor
 
+from .test_redactor import _inside
+
 BIN = Path(sys.executable).parent
 NS = 1_000_000_000
 HOUSE = np.array([[1400, 100], [1900, 100], [1900, 400], [1400, 400]], float)
@@ -33,12 +35,6 @@ def _images(bag: Path, camera: str) -> list[tuple[int, np.ndarray]]:
     reader = BagReader(bag)
     return [(raw.log_time_ns, cv2.imdecode(np.asarray(msg.data, np.uint8), cv2.IMREAD_COLOR))
             for raw, msg in reader.read([image_topic(camera)])]
-
-
-def _inside(points: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    mask = np.zeros(shape[:2], np.uint8)
-    cv2.fillPoly(mask, [np.round(points).astype(np.int32)], 1)
-    return mask.astype(bool)
 
 
 def test_on_truth_boxes_no_legible_plate_survives(privacy_bag: Path, tmp_path: Path) -> None:

@@ -29,8 +29,9 @@ def redactor(**config: object) -> Redactor:
     return Redactor(RedactorConfig(**config), plan)  # type: ignore[arg-type]
 
 
-def _inside(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    mask = np.zeros(shape, np.uint8)
+def _inside(points: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """(H, W) bool: the pixels of the polygon (N, 2) px in an image of ``shape``."""
+    mask = np.zeros(shape[:2], np.uint8)
     cv2.fillPoly(mask, [np.round(points).astype(np.int32)], 1)
     return mask.astype(bool)
 

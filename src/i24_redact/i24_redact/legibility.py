@@ -13,7 +13,8 @@ plate the simulator drew (``truth.npz``'s ``plate_*``, ``render.plates``).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import itertools
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -95,18 +96,34 @@ class PlateScore:
 
 
 def _frames(bag: Path, cameras: list[str], topic: Callable[[str], str] = image_topic
-            ) -> dict[tuple[int, int], np.ndarray]:
-    """(camera index, frame number of that camera) -> BGR image."""
-    out, seen = {}, dict.fromkeys(range(len(cameras)), 0)
-    reader = BagReader(bag)
-    for raw, msg in reader.read([topic(c) for c in cameras]):
+            ) -> Iterator[tuple[tuple[int, int], np.ndarray]]:
+    """((camera index, frame number of that camera), BGR image), in the bag's order."""
+    seen = dict.fromkeys(range(len(cameras)), 0)
+    for raw, msg in BagReader(bag).read([topic(c) for c in cameras]):
         cam = cameras.index(camera_of_topic(raw.topic) or "")
         image = cv2.imdecode(np.asarray(msg.data, np.uint8), cv2.IMREAD_COLOR)
         if image is None:
             raise I24Error(f"{bag}: {raw.topic}: an image that is not a readable JPEG")
-        out[(cam, seen[cam])] = image
+        yield (cam, seen[cam]), image
         seen[cam] += 1
-    return out
+
+
+def _pairs(before: Iterator[tuple[tuple[int, int], np.ndarray]],
+           after: Iterator[tuple[tuple[int, int], np.ndarray]], where: str
+           ) -> Iterator[tuple[tuple[int, int], np.ndarray, np.ndarray]]:
+    """The frames of two bags paired by key as they stream (only the frames one bag is
+    ahead by are held: none where both keep one order, a few for a recorded graph)."""
+    waiting: tuple[dict, dict] = ({}, {})
+    for a, b in itertools.zip_longest(before, after):
+        for side, item in enumerate((a, b)):
+            if item is not None:
+                waiting[side][item[0]] = item[1]
+        for key in {item[0] for item in (a, b) if item is not None}:
+            if key in waiting[0] and key in waiting[1]:
+                yield key, waiting[0].pop(key), waiting[1].pop(key)
+    if waiting[0] or waiting[1]:
+        raise I24Error(f"{where}: {len(waiting[0])} frames of the raw bag and "
+                       f"{len(waiting[1])} of the redacted one have no counterpart")
 
 
 def score_plates(raw_bag: str | Path, redacted_bag: str | Path,
@@ -121,16 +138,14 @@ def score_plates(raw_bag: str | Path, redacted_bag: str | Path,
         quads, cam, frame = truth["plate_quads"], truth["plate_camera"], truth["plate_frame"]
         shown = (truth["plate_visible"] >= MIN_VISIBLE) & (quad_areas(quads) >= MIN_PLATE_PX2)
         cameras = [str(c) for c in truth["camera_ids"]]
-    before, after = _frames(raw_bag, cameras), _frames(Path(redacted_bag), cameras, topic)
-    if len(after) != len(before):
-        raise I24Error(f"{redacted_bag}: {len(after)} frames, but {raw_bag} has "
-                       f"{len(before)}")
     e0, e1 = np.zeros(len(quads)), np.zeros(len(quads))
-    for key, image in before.items():
+    for key, image, redacted in _pairs(_frames(raw_bag, cameras),
+                                       _frames(Path(redacted_bag), cameras, topic),
+                                       str(redacted_bag)):
         rows = np.flatnonzero((cam == key[0]) & (frame == key[1]) & shown)
         if len(rows):
             e0[rows] = edge_energy(image, quads[rows])
-            e1[rows] = edge_energy(after[key], quads[rows])
+            e1[rows] = edge_energy(redacted, quads[rows])
     legible = shown & (e0 > LEGIBLE_EDGE_ENERGY)
     return PlateScore(int(shown.sum()), int(legible.sum()),
                       int((legible & (e1 > LEGIBLE_EDGE_ENERGY)).sum()))

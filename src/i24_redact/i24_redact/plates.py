@@ -176,8 +176,9 @@ def plate_regions(corners: np.ndarray, classes: np.ndarray, config: PlateConfig 
 
 
 def grow_quads(quads: np.ndarray, margin_px: float) -> np.ndarray:
-    """Convex quads (K, 4, 2) px with every edge moved ``margin_px`` outwards (mitred
-    corners: each corner moves by d with d . n = margin for both its edges' normals n)."""
+    """Convex polygons (K, N, 2) px (quads: N = 4) with every edge moved ``margin_px``
+    outwards (mitred corners: each corner moves by d with d . n = margin for both its
+    edges' normals n)."""
     if margin_px == 0 or len(quads) == 0:
         return quads
     edge = np.roll(quads, -1, axis=1) - quads                       # corner i -> i + 1

@@ -31,7 +31,7 @@ from i24_msgs_py.errors import BagError
 from i24_msgs_py.topics import boxes_topic, camera_of_topic, image_topic, truth_boxes_topic
 from i24_redact.bridging import Boxes, BridgeConfig, with_bridged
 from i24_redact.polygons import write_redactions
-from i24_redact.redactor import Redactor
+from i24_redact.redactor import FrameRedaction, Redactor
 
 __all__ = ["BOX_SOURCES", "DEFAULT_BRIDGE", "BagRedaction", "BoxIndex", "redact_bag",
            "write_report"]
@@ -57,6 +57,15 @@ class BagRedaction:
         for counts in self.per_camera.values():
             out.update(counts)
         return out
+
+    def count(self, camera: str, done: FrameRedaction, boxes: Boxes | None,
+              bridged: int) -> None:
+        """Count one redacted image of ``camera``: what was covered, from which boxes."""
+        counts = self.per_camera[camera]
+        counts.update(done.counts())
+        counts["images"] += 1
+        counts["boxes_bridged"] += bridged
+        counts["images_without_boxes"] += boxes is None
 
 
 def _image_cameras(reader: BagReader) -> list[str]:
@@ -117,7 +126,7 @@ def redact_bag(bag: str | Path, out: str | Path, redactor: Redactor,
         for raw in tqdm(reader.messages(), desc="redact", unit="msg", disable=not progress):
             if raw.topic in images:
                 writer.write_raw(raw.topic, raw.log_time_ns, _redacted(
-                    reader, writer, raw, redactor, index.frame, bridge, result))
+                    reader, writer, raw, redactor, index, bridge, result))
                 result.images += 1
             else:
                 writer.write_raw(raw.topic, raw.log_time_ns, raw.data)
@@ -153,21 +162,16 @@ def _copy_sidecars(bag: Path, out: Path) -> None:
             shutil.copy2(entry, out / entry.name)
 
 
-def _redacted(reader: BagReader, writer: BagWriter, raw, redactor: Redactor, frame_boxes,
-              bridge: BridgeConfig | None, result: BagRedaction) -> bytes:
+def _redacted(reader: BagReader, writer: BagWriter, raw, redactor: Redactor,
+              index: BoxIndex, bridge: BridgeConfig | None, result: BagRedaction) -> bytes:
     msg = reader.decode(raw)
     cam = camera_of_topic(raw.topic) or ""
     stamp = int(msg.header.stamp.sec) * _NS + int(msg.header.stamp.nanosec)
-    boxes, bridged = frame_boxes(cam, stamp, bridge)
-    counts = result.per_camera[cam]
-    if boxes is None:
-        counts["images_without_boxes"] += 1
+    boxes, bridged = index.frame(cam, stamp, bridge)
     corners, classes = boxes if boxes is not None else (None, None)
     data, done = redactor.redact_jpeg(cam, stamp, np.asarray(msg.data, np.uint8), corners,
                                       classes)
-    counts.update(done.counts())
-    counts["boxes_bridged"] += bridged
-    counts["images"] += 1
+    result.count(cam, done, boxes, bridged)
     types = writer.store.types
     new = types[_IMAGE_TYPE](header=msg.header, format="jpeg",
                              data=np.frombuffer(data, np.uint8))

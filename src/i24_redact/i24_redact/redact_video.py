@@ -48,20 +48,15 @@ def redact_videos(video_dir: str | Path, out: str | Path, redactor: Redactor,
     out.mkdir(parents=True)
     for path in tqdm(files, desc="videos", unit="file", disable=not progress):
         cam = parse_video_name(path)[0]
-        counts = result.per_camera[cam]
 
-        def frames(path: Path = path, cam: str = cam, counts=counts):
+        def frames(path: Path = path, cam: str = cam):
             for frame in read_video(path):
                 found, bridged = (index.frame(cam, frame.stamp_ns, bridge) if index
                                   else (None, 0))
-                if found is None:
-                    counts["images_without_boxes"] += 1
                 corners, classes = found if found is not None else (None, None)
                 image, done = redactor.redact(cam, frame.stamp_ns, frame.image, corners,
                                               classes)
-                counts.update(done.counts())
-                counts["boxes_bridged"] += bridged
-                counts["images"] += 1
+                result.count(cam, done, found, bridged)
                 yield frame.pts_ms, image
 
         result.images += write_video(out / path.name, frames())

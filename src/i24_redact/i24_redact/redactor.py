@@ -100,11 +100,10 @@ def _surround_colours(image: np.ndarray, quads: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class _StaticMask:
-    """A camera's virtual masks at one frame size, ready to apply fast: the (H, W) bool
-    ``mask`` as row runs ``(y, x0, x1)`` (one ``memset`` each; a block-aligned mask is a few
+    """A camera's virtual masks at one frame size, ready to apply fast: an (H, W) bool mask
+    as row runs ``(y, x0, x1)`` (one ``memset`` each; a block-aligned mask is a few
     hundred)."""
 
-    mask: np.ndarray
     runs: tuple[tuple[int, int, int], ...]
 
     @classmethod
@@ -112,7 +111,7 @@ class _StaticMask:
         edges = np.diff(np.pad(mask.astype(np.int8), ((0, 0), (1, 1))), axis=1)
         ys, starts = np.nonzero(edges == 1)
         _, ends = np.nonzero(edges == -1)      # row-major: the same order as the starts
-        return cls(mask, tuple(zip(ys.tolist(), starts.tolist(), ends.tolist(), strict=True)))
+        return cls(tuple(zip(ys.tolist(), starts.tolist(), ends.tolist(), strict=True)))
 
     def apply(self, out: np.ndarray) -> None:
         for y, x0, x1 in self.runs:

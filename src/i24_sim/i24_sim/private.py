@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from i24_calib.pinhole import PinholeCamera
+from i24_redact.plates import grow_quads
 from i24_redact.polygons import CameraRedactions, TimedPolygon
 from i24_sim.geometry import SimCamera, Site
 from i24_sim.roadside import project_quads, vertical_quads
@@ -122,12 +123,10 @@ def draw_private(frame: np.ndarray, scene: PrivateScene, camera: PinholeCamera,
 
 
 def _hull(points: np.ndarray) -> np.ndarray:
-    """The convex hull of image points (N, 2) px, grown by ``TRUTH_MARGIN_PX``."""
+    """The convex hull of image points (N, 2) px, every edge moved ``TRUTH_MARGIN_PX`` out."""
     pts = np.clip(points, -1e5, 1e5).astype(np.float32)
     hull = cv2.convexHull(pts).reshape(-1, 2).astype(np.float64)
-    away = hull - hull.mean(axis=0)
-    norm = np.maximum(np.linalg.norm(away, axis=1, keepdims=True), 1e-9)
-    return hull + away / norm * TRUTH_MARGIN_PX
+    return grow_quads(hull[None], TRUTH_MARGIN_PX)[0]
 
 
 class PrivateTruth:

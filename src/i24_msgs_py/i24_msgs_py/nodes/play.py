@@ -90,11 +90,11 @@ def _play(argv: Sequence[str] | None) -> int:
     rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     try:
         with stop.interrupting():
-            masks = _virtual_masks(args.redactions) if args.redactions else None
+            masks, masked = _virtual_masks(args.redactions) if args.redactions else (None, [])
             reader: Any = (VideoFolder(args.video, at_source=masks) if args.video
                            else BagReader(args.bag, strict=args.strict))
             if masks is not None and args.bag is not None:
-                reader = MaskedBag(reader, masks)
+                reader = MaskedBag(reader, masks, masked)
             player = Player(reader, options, lambda: stop.requested)
         _run(player)
     finally:
@@ -105,13 +105,14 @@ def _play(argv: Sequence[str] | None) -> int:
     return 0
 
 
-def _virtual_masks(path: Path) -> Any:
-    """The frame hook that fills the file's virtual masks (i24_redact, a package above this
-    one: loaded only when asked for)."""
+def _virtual_masks(path: Path) -> tuple[Any, list[str]]:
+    """The frame hook that fills the file's virtual masks, and the cameras that have any
+    (i24_redact, a package above this one: loaded only when asked for)."""
     from i24_redact.polygons import read_redactions
     from i24_redact.redactor import Redactor
 
-    return Redactor(plan=read_redactions(path)).mask
+    plan = read_redactions(path)
+    return Redactor(plan=plan).mask, [c for c in plan.cameras() if plan.for_camera(c).masks]
 
 
 def _run(player: Player) -> None:

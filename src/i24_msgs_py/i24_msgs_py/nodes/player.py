@@ -219,17 +219,17 @@ class VideoFolder:
 
 
 class MaskedBag:
-    """A :class:`BagReader` whose camera images pass through ``at_source`` before they are
-    played (the virtual masks of an i24_redact plan: no unmasked pixel reaches a topic).
-
-    Images of cameras ``at_source`` leaves alone (it returns the same array) keep their
-    bytes; the others are re-encoded as JPEG of ``jpeg_quality``.
+    """A :class:`BagReader` whose camera images of ``cameras`` pass through ``at_source``
+    before they are played (the virtual masks of an i24_redact plan: no unmasked pixel
+    reaches a topic) and are re-encoded as JPEG of ``jpeg_quality``; the other cameras'
+    images keep their bytes, undecoded.
     """
 
     def __init__(self, reader: BagReader,
                  at_source: Callable[[str, int, np.ndarray], np.ndarray],
-                 jpeg_quality: int = 90) -> None:
+                 cameras: Iterable[str], jpeg_quality: int = 90) -> None:
         self.reader, self.at_source, self.jpeg_quality = reader, at_source, jpeg_quality
+        self.cameras = set(cameras)
         self.path, self.problems = reader.path, reader.problems
 
     def topics(self) -> dict[str, str]:
@@ -241,7 +241,8 @@ class MaskedBag:
 
         for raw in self.reader.messages(topics):
             camera = camera_of_topic(raw.topic)
-            if raw.msgtype != _IMAGE_TYPE or camera is None or raw.topic != image_topic(camera):
+            if (raw.msgtype != _IMAGE_TYPE or camera not in self.cameras
+                    or raw.topic != image_topic(camera)):
                 yield raw
                 continue
             msg = deserialize_message(raw.data, CompressedImage)
@@ -250,9 +251,6 @@ class MaskedBag:
                 raise I24Error(f"{self.path}: {raw.topic}: an image that is not a readable "
                                "JPEG")
             masked = self.at_source(camera, raw.log_time_ns, image)
-            if masked is image:
-                yield raw
-                continue
             msg.data = array.array("B", encode_jpeg(masked, self.jpeg_quality))
             yield RawMessage(raw.topic, raw.msgtype, raw.log_time_ns, serialize_message(msg))
 
