@@ -12,8 +12,8 @@ from i24_msgs_py.arrays import RoadwayBoxesArray, TracksArray
 from i24_msgs_py.errors import ConfigError
 from i24_track.evaluate import evaluate_tracks, roadway_sequence
 from i24_track.shard_merge import MergeConfig, ShardMerger
-from i24_track.shards import ID_BLOCK, Shard, check_shards, seams
 from i24_track.sharded import seam_crossings, track_sharded
+from i24_track.shards import ID_BLOCK, Shard, check_shards, seams
 from i24_track.trackers import make_tracker
 
 from .conftest import ScenarioRun

@@ -156,8 +156,7 @@ class ShardMerger:
             a_wins = (mean >= lo) & (mean < hi)
             winners += [a[a_wins], b[~a_wins]]
             losers += [a[~a_wins], b[a_wins]]
-        cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0, np.int64))
-        return cat(winners), cat(losers)
+        return _cat(winners), _cat(losers)
 
     def _hand_off(self, rows: _Rows, a: np.ndarray, b: np.ndarray) -> None:
         """Paired rows ``a``, ``b`` (same length): a fresh track takes its partner's id,
@@ -201,6 +200,10 @@ class ShardMerger:
         self._merged = np.concatenate([rows.merged, self._merged[gone]])[order]
         self._shown = np.concatenate([shown, self._shown[gone]])[order]
         self._age = np.concatenate([np.zeros(len(ids), np.int64), self._age[gone] + 1])[order]
+
+
+def _cat(parts: list[np.ndarray]) -> np.ndarray:
+    return np.concatenate(parts) if parts else np.zeros(0, np.int64)
 
 
 def _seam(a: Shard, b: Shard) -> float | None:

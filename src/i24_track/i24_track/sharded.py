@@ -111,11 +111,11 @@ def seam_crossings(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
     by_stamp = {int(t.stamp_ns): t for t in tracks}
     cols: list[list[np.ndarray]] = [[], [], [], [], []]
     for t in truth:
-        k = by_stamp.get(int(t.stamp_ns))
-        matched = _matches(t, k) if k is not None else np.zeros(len(t), np.int64)
+        paired = by_stamp.get(int(t.stamp_ns))
+        matched = _matches(t, paired) if paired is not None else np.zeros(len(t), np.int64)
         for col, v in zip(cols, (t.ids.astype(np.int64), np.full(len(t), int(t.stamp_ns)),
                                  box_centres(t.x, t.length, t.direction),
-                                 t.direction.astype(np.int64), matched)):
+                                 t.direction.astype(np.int64), matched), strict=True):
             col.append(v)
     if not cols[0]:
         return SeamReport(0, 0, 0)

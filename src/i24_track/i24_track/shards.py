@@ -15,6 +15,7 @@ the vehicles up from the boxes), and the hand-off is decided where both states e
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -128,7 +129,7 @@ def check_shards(shards: Sequence[Shard]) -> None:
         if chain[-1].x_max_ft != math.inf:
             raise ConfigError(f"tracker shards ({label}): {chain[-1].name!r} ends at "
                               f"x = {chain[-1].x_max_ft} ft; the last must end at +inf")
-        for a, b in zip(chain, chain[1:]):
+        for a, b in itertools.pairwise(chain):
             if a.x_max_ft != b.x_min_ft:
                 kind = "a gap" if a.x_max_ft < b.x_min_ft else "an overlap of core ranges"
                 raise ConfigError(f"tracker shards ({label}): {kind} between {a.name!r} "
@@ -139,4 +140,4 @@ def check_shards(shards: Sequence[Shard]) -> None:
 def seams(shards: Sequence[Shard]) -> list[tuple[int, float]]:
     """The seams, ``(direction, x ft)``, where a track passes from one shard to the next."""
     return [(d, a.x_max_ft) for d in (1, -1)
-            for a, _ in zip(_chain(shards, d), _chain(shards, d)[1:])]
+            for a, _ in itertools.pairwise(_chain(shards, d))]
