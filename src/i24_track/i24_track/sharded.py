@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,7 @@ SEAM_WINDOW_FT = 150.0
 
 
 def shard_trackers(shards: Sequence[Shard], tracker: str = "bytetrack_l2",
-                   **overrides: object) -> dict[str, KalmanTracker]:
+                   **overrides: Any) -> dict[str, KalmanTracker]:
     """One tracker per shard, each drawing ids from its shard's block."""
     return {s.name: make_tracker(tracker, ids=itertools.count(s.id_start), record=False,
                                  **overrides) for s in shards}
@@ -51,7 +52,7 @@ class ShardedRun:
 
 def track_sharded(steps: Iterable[Step], shards: Sequence[Shard],
                   tracker: str = "bytetrack_l2", merge: MergeConfig | None = None,
-                  **overrides: object) -> ShardedRun:
+                  **overrides: Any) -> ShardedRun:
     """Every step through every shard's tracker (its boxes only), then the merger."""
     merger = ShardMerger(shards, merge)
     trackers = shard_trackers(shards, tracker, **overrides)
