@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip --disable-pip-version-check -q
 STAMP  := $(VENV)/.i24-deps
-PKGS   := i24_msgs_py i24_calib i24_detect i24_track i24_i24v i24_redact i24_sim
+PKGS   := i24_msgs_py i24_calib i24_detect i24_track i24_i24v i24_redact i24_sim i24_deploy
 SETUPS := $(foreach p,$(PKGS),src/$(p)/setup.py)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 

@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: (package, node name, program, parameters module)
 NODES = [
     ("i24_track", "tracker", "i24-tracker", "i24_track.tracker_params"),
+    ("i24_track", "track_merger", "i24-track-merger", "i24_track.merger_params"),
     ("i24_track", "roadway_projector", "i24-roadway-projector", "i24_track.projector_params"),
     ("i24_calib", "homography_server", "i24-homography-server", "i24_calib.server_params"),
     ("i24_calib", "homography_estimator", "i24-homography-estimator",

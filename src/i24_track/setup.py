@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "i24-roadway-projector = i24_track.nodes.roadway_projector:main",
             "i24-tracker = i24_track.nodes.tracker_node:main",
+            "i24-track-merger = i24_track.nodes.merger_node:main",
             "i24-track = i24_track.cli:main_track",
             "i24-eval = i24_track.cli:main_eval",
             "i24-bench-trackers = i24_track.cli:main_bench",

@@ -53,11 +53,15 @@ class NodeSpec:
         return cmd
 
 
-def _ros_value(value: Any) -> str:
+def _ros_value(value: Any, in_list: bool = False) -> str:
+    """A parameter value as rcl reads ``-p name:=VALUE`` (YAML): strings in a list, and
+    strings with YAML's flow characters, single-quoted."""
     if isinstance(value, list):
-        return "[" + ",".join(_ros_value(v) for v in value) + "]"
+        return "[" + ",".join(_ros_value(v, in_list=True) for v in value) + "]"
     if isinstance(value, bool):
         return "true" if value else "false"
+    if isinstance(value, str) and (in_list or any(c in value for c in ":[]{},#")):
+        return "'" + value.replace("'", "''") + "'"
     return str(value)
 
 

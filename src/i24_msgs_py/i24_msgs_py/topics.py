@@ -25,6 +25,7 @@ __all__ = [
     "image_topic",
     "qos_profile",
     "redacted_image_topic",
+    "shard_tracks_topic",
     "truth_boxes_topic",
 ]
 
@@ -44,9 +45,9 @@ _CAMERA = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _PER_CAMERA = re.compile(rf"^{NAMESPACE}/([A-Za-z][A-Za-z0-9_]*)/")
 
 
-def _check_camera(camera_id: str) -> str:
+def _check_camera(camera_id: str, what: str = "camera id") -> str:
     if not _CAMERA.match(camera_id):
-        raise ConfigError(f"camera id {camera_id!r} is not a valid ROS name token "
+        raise ConfigError(f"{what} {camera_id!r} is not a valid ROS name token "
                           "(letters, digits, '_', starting with a letter)")
     return camera_id
 
@@ -64,6 +65,12 @@ def redacted_image_topic(camera_id: str) -> str:
 def boxes_topic(camera_id: str) -> str:
     """``/i24/<cam>/boxes_image`` (i24_msgs/ImageBoxes from the detector)."""
     return f"{NAMESPACE}/{_check_camera(camera_id)}/boxes_image"
+
+
+def shard_tracks_topic(shard: str) -> str:
+    """``/i24/tracks/shards/<shard>`` (i24_msgs/Tracks of one tracker shard, before the
+    merger joins them into ``/i24/tracks``)."""
+    return f"{TRACKS_TOPIC}/shards/{_check_camera(shard, 'shard name')}"
 
 
 def truth_boxes_topic(camera_id: str) -> str:

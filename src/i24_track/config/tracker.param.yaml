@@ -13,3 +13,4 @@ tracker:
     step_s: 0.0
     batch_period_s: 0.02
     batch_max_messages: 1000
+    shard: ''

@@ -8,7 +8,8 @@ camera) have arrived for it, or once a message ``window_ns`` newer than the bin'
 arrived, or on flush.  With ``expected = 0`` the count is learned: the most messages a bin
 released by the window has had, once ``LEARN_STEPS`` bins went that way (until then, and
 whenever a camera falls silent, the window alone decides).  Messages of a bin already
-released are late: dropped and counted.
+released are late: dropped and counted, and a bin released by the window with fewer
+messages than the expected (or learned) count is counted ``incomplete``: a camera's gap.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ class ReorderBuffer:
     newest: int | None = None
     released: int | None = None
     late: int = 0
+    incomplete: int = 0
     _learned: int = 0
     _learned_from: int = 0
 
@@ -48,8 +50,8 @@ class ReorderBuffer:
         self.newest = stamp if self.newest is None else max(self.newest, stamp)
         # a bin [key, key + step) is over once the newest stamp is window_ns past its end
         up_to = self.newest - self.window_ns - max(self.step_ns - 1, 0)
-        out = self._release(up_to, learn=True)
-        need = self.expected or (self._learned if self._learned_from >= LEARN_STEPS else 0)
+        out = self._release(up_to, learn=True, need=self._need())
+        need = self._need()
         while need and self.pending:  # complete bins at the head: no need to wait
             oldest = min(self.pending)
             if len(self.pending[oldest]) < need:
@@ -61,10 +63,18 @@ class ReorderBuffer:
         """Release everything still pending."""
         return self._release(None)
 
-    def _release(self, up_to: int | None, learn: bool = False) -> list[Step]:
+    def _need(self) -> int:
+        """Messages a bin waits for (0: the window alone decides)."""
+        return self.expected or (self._learned if self._learned_from >= LEARN_STEPS else 0)
+
+    def _release(self, up_to: int | None, learn: bool = False, need: int = 0) -> list[Step]:
+        """Release the bins up to ``up_to`` (None: all); those with fewer than ``need``
+        messages count as incomplete."""
         ready = sorted(k for k in self.pending if up_to is None or k <= up_to)
+        sizes = [len(self.pending[k]) for k in ready]
+        self.incomplete += sum(n < need for n in sizes)
         if learn and ready:
-            self._learned = max(self._learned, *(len(self.pending[k]) for k in ready))
+            self._learned = max(self._learned, *sizes)
             self._learned_from += len(ready)
         out = [Step.of(self.pending.pop(k)) for k in ready]
         if ready:

@@ -24,6 +24,7 @@ import numpy as np
 
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.errors import ConfigError
+from i24_msgs_py.settings import check_settings, setting
 from i24_track.assignment import sparse_assignment
 from i24_track.shards import Shard, box_centres, check_shards
 
@@ -46,16 +47,16 @@ class MergeConfig:
         forget_after_steps: steps a track absent from its shard's output keeps its id.
     """
 
-    gate_x_ft: float = 6.0
-    gate_y_ft: float = 3.0
-    handoff_ft: float = 250.0
-    forget_after_steps: int = 50
+    gate_x_ft: float = setting(6.0, gt=0, le=100, doc="most distance of two shards' "
+                               "tracks of one vehicle along the road (ft)")
+    gate_y_ft: float = setting(3.0, gt=0, le=24, doc="most distance across it (ft)")
+    handoff_ft: float = setting(250.0, gt=0, le=10_000, doc="tracks are paired within this "
+                                "distance of a seam (ft; under the shards' overlap)")
+    forget_after_steps: int = setting(50, ge=1, le=1_000_000, doc="steps a track absent "
+                                      "from its shard's output keeps its merged id")
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            if not getattr(self, f.name) > 0:
-                raise ConfigError(f"MergeConfig.{f.name} must be > 0, got "
-                                  f"{getattr(self, f.name)!r}")
+        check_settings(self, "MergeConfig")
 
 
 def _stack(parts: Sequence[TracksArray], stamp_ns: int) -> TracksArray:

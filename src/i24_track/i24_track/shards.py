@@ -26,7 +26,7 @@ from i24_msgs_py.arrays import RoadwayBoxesArray
 from i24_msgs_py.errors import ConfigError
 
 __all__ = ["DEFAULT_OVERLAP_FT", "ID_BLOCK", "Shard", "box_centres", "check_shards",
-           "seams"]
+           "parse_shard", "seams"]
 
 #: ids of shard k are k * ID_BLOCK + 1, + 2, ...: 10^12 tracks per shard before they meet
 ID_BLOCK = 10**12
@@ -35,6 +35,7 @@ ID_BLOCK = 10**12
 #: reaches the seam
 DEFAULT_OVERLAP_FT = 800.0
 _DIRECTIONS = {0: "both", 1: "eb", -1: "wb"}
+_DIRECTION_OF = {v: k for k, v in _DIRECTIONS.items()}
 
 
 def box_centres(x: np.ndarray, length: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -77,6 +78,14 @@ class Shard:
             raise ConfigError(f"{where}: index {self.index} out of range")
 
     @property
+    def spec(self) -> str:
+        """The shard as one text ``NAME:INDEX:DIRECTION:X_MIN:X_MAX:OVERLAP`` (direction
+        ``eb``, ``wb`` or ``both``; ft, ``-inf`` / ``inf`` for open ends), e.g.
+        ``s1:1:both:2992.5:inf:800``: a node parameter (:func:`parse_shard`)."""
+        return (f"{self.name}:{self.index}:{_DIRECTIONS[self.direction]}:{self.x_min_ft:g}:"
+                f"{self.x_max_ft:g}:{self.overlap_ft:g}")
+
+    @property
     def id_start(self) -> int:
         """The first id of this shard's tracker."""
         return self.index * ID_BLOCK + 1
@@ -102,6 +111,24 @@ class Shard:
         """(N,) bool: which tracks, by centre (ft) and direction, this shard publishes."""
         c = np.asarray(centre_ft)
         return self.serves(direction) & (c >= self.x_min_ft) & (c < self.x_max_ft)
+
+
+def parse_shard(text: str, where: str = "shard") -> Shard:
+    """The :class:`Shard` of a :attr:`Shard.spec` text; ``where`` names it in errors."""
+    parts = text.split(":")
+    if len(parts) != 6:
+        raise ConfigError(f"{where}: {text!r} is not NAME:INDEX:DIRECTION:X_MIN:X_MAX:OVERLAP "
+                          "(e.g. s1:1:both:2992.5:inf:800)")
+    name, index, direction, x_min, x_max, overlap = parts
+    if direction not in _DIRECTION_OF:
+        raise ConfigError(f"{where}: direction {direction!r} is not eb, wb or both")
+    try:
+        numbers = [float(v) for v in (x_min, x_max, overlap)]
+        number = int(index)
+    except ValueError:
+        raise ConfigError(f"{where}: {text!r}: index, x range and overlap must be numbers")\
+            from None
+    return Shard(name, number, _DIRECTION_OF[direction], *numbers)
 
 
 def _chain(shards: Sequence[Shard], direction: int) -> list[Shard]:

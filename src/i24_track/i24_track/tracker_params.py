@@ -16,6 +16,7 @@ from typing import Any
 
 from i24_msgs_py import param_files
 from i24_msgs_py.settings import check_settings, json_schema, setting
+from i24_track.shards import parse_shard
 from i24_track.trackers.config import TrackerConfig
 from i24_track.trackers.registry import TRACKER_NAMES
 
@@ -49,9 +50,15 @@ class TrackerNodeSettings:
                                     doc="longest wait of a message for its batch (s)")
     batch_max_messages: int = setting(1000, ge=1, le=100_000,
                                       doc="a batch this large is taken at once")
+    shard: str = setting("", doc="track one shard of the road, NAME:INDEX:DIRECTION:X_MIN:"
+                         "X_MAX:OVERLAP (e.g. s1:1:both:2992.5:inf:800; i24_track.shards), "
+                         "publishing /i24/tracks/shards/NAME for i24-track-merger; empty: "
+                         "the whole road on /i24/tracks")
 
     def __post_init__(self) -> None:
         check_settings(self)
+        if self.shard:
+            parse_shard(self.shard, "parameter 'shard'")
 
 
 def parameter_file() -> dict[str, Any]:

@@ -12,6 +12,7 @@ _PATHS = {
     "i24-homography-estimator": "i24_calib.nodes.homography_estimator:HomographyEstimator",
     "i24-homography-server": "i24_calib.nodes.homography_server:HomographyServer",
     "i24-roadway-projector": "i24_track.nodes.roadway_projector:RoadwayProjector",
+    "i24-track-merger": "i24_track.nodes.merger_node:TrackMergerNode",
     "i24-tracker": "i24_track.nodes.tracker_node:TrackerNode",
 }
 

@@ -7,7 +7,13 @@ later than that are dropped and counted), steps the chosen tracker once per stam
 ``step_s`` interval, every box at its own stamp: unsynchronized cameras) with all
 cameras' boxes, and publishes ``/i24/tracks`` and ``/i24/tracks/markers``
 (visualization_msgs/MarkerArray, one cube per track, for RViz and Foxglove).  When no box
-has arrived for a window's worth of wall time, what is pending is released.
+has arrived for a window's worth of wall time, what is pending is released.  A stamp
+released by the window without every camera's message counts ``steps_incomplete`` (a
+camera's gap: late, lost, or a link down), the late messages ``dropped_late``.
+
+With ``shard`` set (:mod:`i24_track.shards`) it tracks only that shard's boxes, with ids
+from the shard's block, and publishes ``/i24/tracks/shards/<name>`` (no markers) for
+``i24-track-merger``.
 
 Parameters (:mod:`i24_track.tracker_params`, defaults and schema in ``config/`` and
 ``schema/``): the node's own, and every field of the tracker's config as ``config.<field>``
@@ -17,6 +23,7 @@ Parameters (:mod:`i24_track.tracker_params`, defaults and schema in ``config/`` 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import sys
 import time
 from collections.abc import Sequence
@@ -38,8 +45,10 @@ from i24_msgs_py.topics import (
     TRACKS_TOPIC,
     QosKind,
     qos_profile,
+    shard_tracks_topic,
 )
 from i24_track.reorder import ReorderBuffer
+from i24_track.shards import parse_shard
 from i24_track.step import Step
 from i24_track.tracker_params import CONFIG_PREFIX, NODE_NAME, TrackerNodeSettings
 from i24_track.trackers import TrackerConfig, make_tracker, tracker_config
@@ -54,16 +63,20 @@ class TrackerNode(Node):
         config = declare_settings(self, TrackerConfig, tracker_config(node.tracker),
                                   prefix=CONFIG_PREFIX, skip=("name",))
         self.settings = node
-        self.markers_every = node.markers_every
+        self.shard = parse_shard(node.shard) if node.shard else None
+        self.markers_every = 0 if self.shard else node.markers_every
         fields = {k: v for k, v in dataclasses.asdict(config).items() if k != "name"}
-        self.tracker = make_tracker(node.tracker, record=node.keep_trajectories, **fields)
+        ids = itertools.count(self.shard.id_start) if self.shard else None
+        self.tracker = make_tracker(node.tracker, record=node.keep_trajectories, ids=ids,
+                                    **fields)
         window = node.latency_window_s
         self.buffer = ReorderBuffer(int(window * 1e9), node.expected_cameras,
                                     int(round(node.step_s * 1e9)))
         self.window_s = window
         self.last_arrival = time.monotonic()
         self.diag = Diagnostics(self)
-        self.pub = self.create_publisher(Tracks, TRACKS_TOPIC, qos_profile(QosKind.STREAM))
+        topic = shard_tracks_topic(self.shard.name) if self.shard else TRACKS_TOPIC
+        self.pub = self.create_publisher(Tracks, topic, qos_profile(QosKind.STREAM))
         self.markers = self.create_publisher(MarkerArray, TRACK_MARKERS_TOPIC, 10)
         self.inbox = RawInbox(self, RoadwayBoxes, [ROADWAY_BOXES_TOPIC],
                               qos_profile(QosKind.FAN_IN), self.on_batch,
@@ -87,6 +100,7 @@ class TrackerNode(Node):
             if self.buffer.late > late_before:
                 self.diag.count("boxes_dropped_late", len(boxes))
         self.diag.counts["dropped_late"] = self.buffer.late
+        self.diag.counts["steps_incomplete"] = self.buffer.incomplete
 
     def on_idle(self) -> None:
         if self.buffer.pending and time.monotonic() - self.last_arrival > self.window_s:
@@ -94,6 +108,8 @@ class TrackerNode(Node):
 
     def step(self, steps: list[Step]) -> None:
         for frame in steps:
+            if self.shard is not None:
+                frame = frame.select(self.shard.tracks_boxes(frame.boxes))
             tracks = self.tracker.update(frame)
             self.pub.publish(encode_tracks(tracks))
             self.diag.count("steps")
