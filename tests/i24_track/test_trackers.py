@@ -222,6 +222,7 @@ def test_reorder_buffer_releases_complete_stamps_at_once() -> None:
     assert buf.push(boxes(2 * S, [1.0], [20.0], [0.9])) == []   # incomplete: wait
     assert buf.push(boxes(S, [1.0], [20.0], [0.9])) == []       # an older stamp arrives
     assert [o.stamp_ns for o in buf.push(boxes(8 * S, [], [], []))] == [S, 2 * S]  # window
+    assert buf.incomplete == 2                   # each went with one camera of two
     assert buf.push(boxes(0, [], [], [])) == [] and buf.late == 1
 
 
@@ -233,7 +234,7 @@ def test_reorder_buffer_learns_the_camera_count() -> None:
     for k in range(LEARN_STEPS + 10):
         for _ in range(3):  # three cameras per stamp, all on time
             released += buf.push(boxes(k * S, [1.0], [20.0], [0.9]))
-    assert all(len(r) == 3 for r in released) and buf.late == 0
+    assert all(len(r) == 3 for r in released) and buf.late == buf.incomplete == 0
     # learned: the last stamps left without waiting for the window
     assert released[-1].stamp_ns == (LEARN_STEPS + 9) * S
 

@@ -181,6 +181,10 @@ def test_a_dead_node_is_reported(sample_bag: Path, tmp_path: Path, ros_domain: i
      "'threads' is invalid (valid range"),
     ("i24-detector", ["camera_id:=P01C01"], "'detections_bag' is required in replay mode"),
     ("i24-roadway-projector", [], "parameter 'calibration' is required"),
+    ("i24-tracker", ["shard:=lo:0:north:-inf:5:800"], "direction 'north' is not eb, wb or both"),
+    ("i24-track-merger", [], "parameter 'shards' is required"),
+    ("i24-track-merger", ["shards:=['a:0:both:-inf:5:800']"],
+     "'a' ends at x = 5.0 ft; the last must end at +inf"),
 ])
 def test_invalid_parameters_are_refused_at_start(exe: str, params: list[str], message: str,
                                                  ros_domain: int) -> None:

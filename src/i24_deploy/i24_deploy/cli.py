@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,7 +24,7 @@ import yaml
 
 from i24_deploy.assignment import deployment_document, read_assignment
 from i24_deploy.deployment import Deployment, load_deployment, parse_deployment
-from i24_deploy.plan import host_plan
+from i24_deploy.plan import host_plan, play_command
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
 from i24_msgs_py.signals import install_stop_signals
@@ -99,6 +100,9 @@ def _main(argv: Sequence[str] | None) -> int:
     plan = host_plan(dep, args.host)
     if not args.start:
         print("\n".join(plan.shell(BIN)))
+        if plan.host.cameras:
+            print("# the cameras' source when replaying a scenario bag: "
+                  + shlex.join(play_command(dep, args.host, "BAG", BIN)))
         return 0
     from i24_msgs_py.nodes.launch import Launcher
 
