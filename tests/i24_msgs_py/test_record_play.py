@@ -92,10 +92,21 @@ def test_play_subset_options(tmp_path: Path, ros_domain: int) -> None:
     assert "published 251 messages" in result.stdout  # offsets 1.000 .. 1.500 s, every 2 ms
 
 
+def test_play_starts_at_the_wall_clock_time_given(tmp_path: Path, ros_domain: int) -> None:
+    _write_source(tmp_path / "src")
+    at = time.time() + 3.0
+    result = _run([str(BIN / "i24-play"), str(tmp_path / "src"), "--duration", "0.1",
+                   "--topics", TOPICS[0], "--start-at", f"{at:.3f}"])
+    assert result.returncode == 0, result.stderr
+    assert time.time() >= at + 0.1                      # started no sooner than asked
+    assert "warning" not in result.stderr
+
+
 @pytest.mark.parametrize(("args", "message"), [
     (["i24-play", "/no/such/bag"], "/no/such/bag: no such file or folder"),
     (["i24-play", "{tmp}"], "not a rosbag2 folder"),
     (["i24-play", "{src}", "--rate", "0"], "--rate must be > 0"),
+    (["i24-play", "{src}", "--start-at", "-1"], "--start-at must be >= 0"),
     (["i24-play", "{src}", "--topics", "/nope"], "no topic /nope in the bag"),
     (["i24-record", "-o", "{tmp}/x"], "nothing to record"),
     (["i24-record", "-e", "(", "-o", "{tmp}/y"], "--regex"),

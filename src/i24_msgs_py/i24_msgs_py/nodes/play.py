@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -59,6 +60,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="wait up to S seconds until every topic has a subscriber")
     p.add_argument("--subscribers", type=int, default=1, metavar="N",
                    help="with --wait-for-subscribers: until every topic has N (default 1)")
+    p.add_argument("--start-at", type=float, default=0.0, metavar="EPOCH_S",
+                   help="start at this wall-clock time (s since the epoch; after the wait "
+                   "for subscribers): players on several hosts start together")
     p.add_argument("--redactions", type=Path, metavar="FILE", help="fill the virtual masks "
                    "of this redactions file black in every camera image before it is "
                    "published (i24_redact; seed App. 8)")
@@ -86,7 +90,7 @@ def _play(argv: Sequence[str] | None) -> int:
     options = PlayOptions(rate=args.rate, start_offset=args.start, duration=args.duration,
                           loop=args.loop, clock_hz=args.clock, topics=tuple(args.topics),
                           wait_for_subscribers=args.wait_for_subscribers,
-                          subscribers=args.subscribers)
+                          subscribers=args.subscribers, start_at=args.start_at)
     rclpy.init(args=["prog", *full], signal_handler_options=SignalHandlerOptions.NO)
     try:
         with stop.interrupting():
@@ -122,6 +126,11 @@ def _run(player: Player) -> None:
                 and not player.stopped):
             print(f"{PROG}: warning: not every topic has a subscriber; playing anyway",
                   file=sys.stderr)
+        late = time.time() - player.options.start_at
+        if player.options.start_at and late > 0:
+            print(f"{PROG}: warning: started {late:.2f} s after --start-at", file=sys.stderr)
+        while not player.stopped and time.time() < player.options.start_at:
+            time.sleep(min(0.01, player.options.start_at - time.time()))
         player.play()
         player.wait_for_acks(timeout_s=_ACK_TIMEOUT_S)
     finally:

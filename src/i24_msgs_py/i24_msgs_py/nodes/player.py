@@ -50,6 +50,9 @@ class PlayOptions:
         wait_for_subscribers: before playing, wait up to this many seconds until every topic
             has ``subscribers`` matched subscribers (0 = do not wait).
         subscribers: how many (a topic several nodes take: a detector, the redactor, ...).
+        start_at: wall-clock time (s since the epoch) to start at, after the wait for
+            subscribers (0 = at once): players of several hosts start together, as the
+            instrument's clock-synchronized cameras do.
     """
 
     rate: float = 1.0
@@ -60,11 +63,13 @@ class PlayOptions:
     topics: tuple[str, ...] = ()
     wait_for_subscribers: float = 0.0
     subscribers: int = 1
+    start_at: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.rate > 0:
             raise I24Error(f"--rate must be > 0, got {self.rate}")
-        for name in ("start_offset", "duration", "clock_hz", "wait_for_subscribers"):
+        for name in ("start_offset", "duration", "clock_hz", "wait_for_subscribers",
+                     "start_at"):
             if getattr(self, name) < 0:
                 raise I24Error(f"--{name.replace('_', '-')} must be >= 0, got "
                                f"{getattr(self, name)}")
