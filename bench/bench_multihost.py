@@ -218,8 +218,9 @@ def main() -> int:
             results.append(r)
             print(f"run {k + 1} {config}: lost {r.lost_boxes}/{r.published} box messages, "
                   f"{r.missing_steps} steps missing, latency p50 {r.latency_p50_ms:.1f} ms "
-                  f"p99 {r.latency_p99_ms:.1f} ms (boxes spread {r.spread_p50_ms:.1f} ms), CPU {r.cpu_pct}, cameras/core "
-                  f"{r.cameras_per_core}, hand-offs {r.links}", flush=True)
+                  f"p99 {r.latency_p99_ms:.1f} ms (boxes spread {r.spread_p50_ms:.1f} ms), "
+                  f"CPU {r.cpu_pct}, cameras/core {r.cameras_per_core}, hand-offs {r.links}",
+                  flush=True)
     print("\nmedians over runs")
     print(f"{'config':12} {'lost':>5} {'p50 ms':>7} {'p99 ms':>7}  cameras per core (camera hosts)")
     medians = {}

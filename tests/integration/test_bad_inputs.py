@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from i24_calib.cli import main as calib_main
+from i24_deploy.cli import main as deploy_main
 from i24_detect.detect_bag import main as detect_main
 from i24_detect.evaluate import main as eval_detector_main
 from i24_detect.train import main as train_main
@@ -128,6 +129,12 @@ def _files(w: Path, bag: Path, tracks: Path) -> None:
     _bad_calibrations(w, bag / "calibration")
     _bad_metadata(w, bag)
     _write(w / "existing" / "keep.txt", "precious")
+    _write(w / "deploy_bad.yaml",
+           "graph: {calibration: c, detector_mode: none}\nhosts: [cam1]\n")
+    _write(w / "deploy_tab.yaml", "hosts:\n\tcam1: {}\n")
+    _write(w / "deploy_ok.yaml", "graph: {calibration: c, detector_mode: none}\n"
+           "hosts: {cam1: {cameras: [P01C01], shards: [road]}}\n")
+    _write(w / "cams.list", "name|host\n")
 
 
 def _bad_calibrations(w: Path, good: Path) -> None:
@@ -304,6 +311,18 @@ CASES: list[tuple[str, Main, str, str]] = [
      "bad option: margin_px: must be in [0, 50], got -1.0"),
     ("redact-polygons-missing", redact_main, "{bag} --out {w}/o1 --polygons {w}/none.json",
      "none.json: cannot read"),
+    # i24-deploy
+    ("deploy-missing", deploy_main, "{w}/nothing.yaml", "nothing.yaml"),
+    ("deploy-not-yaml", deploy_main, "{w}/deploy_tab.yaml", "deploy_tab.yaml: not valid YAML"),
+    ("deploy-hosts-list", deploy_main, "{w}/deploy_bad.yaml",
+     "deploy_bad.yaml: hosts: must be a mapping, got list"),
+    ("deploy-unknown-host", deploy_main, "{w}/deploy_ok.yaml --host cam7",
+     "no host 'cam7' (hosts: cam1)"),
+    ("deploy-start-no-host", deploy_main, "{w}/deploy_ok.yaml --start", "--start needs --host"),
+    ("deploy-list-header", deploy_main, "--from-assignment {w}/cams.list --calibration "
+     "{bag}/calibration", "cams.list: line 1: expected the header"),
+    ("deploy-list-no-calibration", deploy_main, "--from-assignment {w}/cams.list",
+     "--from-assignment needs --calibration DIR"),
 ]
 
 

@@ -88,6 +88,69 @@ def test_tracker_counts_late_messages(ros: None) -> None:
         node.destroy_node()
 
 
+def test_a_shard_tracker_tracks_its_boxes_only_with_its_ids(ros: None) -> None:
+    from i24_msgs_py.arrays import TracksArray
+    from i24_msgs_py.cdr import decode_tracks
+    from i24_track.nodes.tracker_node import TrackerNode
+    from i24_track.shards import ID_BLOCK
+
+    node = TrackerNode("tracker_shard_test", parameter_overrides=[
+        Parameter("shard", value="hi:2:eb:0:inf:100"), Parameter("tracker", value="sort")])
+    out: list[TracksArray] = []
+    node.pub.publish = lambda data: out.append(decode_tracks(data))  # type: ignore[method-assign]
+    try:
+        assert node.pub.topic_name == "/i24/tracks/shards/hi"
+        for k in range(3):     # EB at x -500 (outside), -60 (in the overlap), WB at 50
+            node.on_batch(raw(to_msg(RoadwayBoxesArray(
+                stamp_ns=k * 100_000_000, x=[-500.0 + 9 * k, -60.0 + 9 * k, 50.0 - 9 * k],
+                y=[6.0, 18.0, -6.0], length=[16.0] * 3, width=[6.0] * 3, height=[5.0] * 3,
+                direction=[1, 1, -1], classes=[0] * 3, confidences=[0.9] * 3,
+                camera_ids=["P01C01"] * 3))))
+        node.flush()
+        ids = {int(i) for t in out for i in t.ids}
+        assert len(out) == 3 and ids == {2 * ID_BLOCK + 1}
+        assert all(float(t.y[0]) == pytest.approx(18.0, abs=1.0) for t in out if len(t))
+    finally:
+        node.destroy_node()
+
+
+def test_merger_hands_off_per_stamp_and_counts_faults(ros: None) -> None:
+    import time
+
+    from i24_msgs_py.arrays import TracksArray
+    from i24_msgs_py.cdr import decode_tracks, encode_tracks
+    from i24_track.nodes.merger_node import TrackMergerNode
+    from i24_track.shards import ID_BLOCK
+
+    node = TrackMergerNode("merger_test", parameter_overrides=[
+        Parameter("shards", value=["lo:0:both:-inf:0:800", "hi:1:both:0:inf:800"]),
+        Parameter("latency_window_s", value=0.2)])
+    out: list[TracksArray] = []
+    node.pub.publish = lambda data: out.append(decode_tracks(data))  # type: ignore[method-assign]
+
+    def tracks(stamp: int, track_id: int, centre: float) -> list[tuple[int, bytes]]:
+        one = TracksArray(stamp_ns=stamp, ids=[track_id], x=[centre - 8.0], y=[6.0],
+                          length=[16.0], width=[6.0], height=[5.0], speed=[90.0],
+                          direction=[1], classes=[0], confidences=[1.0], status=[1])
+        return [(0, encode_tracks(one))]
+    try:
+        node.on_batch("lo", tracks(1, 7, -50.0))
+        assert out == []                                  # waits for hi's stamp 1
+        node.on_batch("hi", tracks(1, ID_BLOCK + 3, -50.0))
+        node.on_batch("hi", tracks(2, ID_BLOCK + 3, 5.0))
+        node.on_batch("lo", tracks(2, 7, 5.0) + [(0, b"\x00\x01")])
+        assert [t.ids.tolist() for t in out] == [[7], [7]]       # hi's track took lo's id
+        node.on_batch("lo", tracks(1, 7, -50.0))                 # stamp 1 is out already
+        node.on_batch("lo", tracks(3, 7, 15.0))                  # hi's stamp 3 never comes
+        node.release(time.monotonic() + 1.0)
+        counts = node.diag.counts
+        assert (counts["malformed"], counts["dropped_late"], counts["steps_incomplete"],
+                counts["steps"], counts["links"]) == (1, 1, 1, 3, 1)
+        assert out[-1].ids.tolist() == []                        # lo's track in hi's core
+    finally:
+        node.destroy_node()
+
+
 def test_parameter_range_is_declared(ros: None) -> None:
     from i24_track.nodes.tracker_node import TrackerNode
 
@@ -199,6 +262,7 @@ def test_nodes_refuse_out_of_range_parameters_by_name(ros: None, node: str, para
     ("i24_detect.detector_params", ("DetectorSettings", "ModelSettings")),
     ("i24_i24v.video_source_params", ("VideoSourceSettings",)),
     ("i24_redact.redactor_params", ("RedactorSettings",)),
+    ("i24_track.merger_params", ("MergerNodeSettings", "MergeConfig")),
 ])
 def test_parameter_files_load_into_ros_as_the_defaults(ros_domain: int, module: str,
                                                        settings: tuple[str, ...]) -> None:
@@ -223,7 +287,7 @@ def test_parameter_files_load_into_ros_as_the_defaults(ros_domain: int, module: 
         for name in settings:
             cls = getattr(mod, name)
             assert declare_settings(node, cls) == cls()
-        for key in ("cameras", "series", "multi_camera_topics"):
+        for key in ("cameras", "series", "multi_camera_topics", "shards"):
             if node.has_parameter(key):
                 assert node.describe_parameter(key).type == ParameterType.PARAMETER_STRING_ARRAY
                 assert node.get_parameter(key).value == [""]

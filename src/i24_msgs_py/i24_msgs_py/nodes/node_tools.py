@@ -107,10 +107,13 @@ def stop_on_signals() -> Callable[[], bool]:
     return lambda: stop.requested
 
 
-def decode_counted(msg: Any, diag: Diagnostics) -> Any | None:
-    """``from_msg(msg)``, or None with the message counted as ``malformed`` and logged."""
+def decode_counted(msg: Any, diag: Diagnostics,
+                   decode: Callable[[Any], Any] = from_msg) -> Any | None:
+    """``decode(msg)`` (default ``from_msg``; a raw message's CDR decoder, e.g.
+    ``i24_msgs_py.cdr.decode_tracks``), or None with the message counted as ``malformed``
+    and logged."""
     try:
-        return from_msg(msg)
+        return decode(msg)
     except I24Error as exc:
         diag.count("malformed")
         diag.node.get_logger().warning(f"dropped a malformed message: {exc}")

@@ -26,10 +26,15 @@ from visualization_msgs.msg import MarkerArray
 from i24_msgs.msg import Tracks
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.cdr import decode_tracks, encode_tracks
-from i24_msgs_py.errors import FieldError, I24Error
+from i24_msgs_py.errors import I24Error
 from i24_msgs_py.markers import encode_track_markers
 from i24_msgs_py.nodes.inbox import RawInbox
-from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, run_node
+from i24_msgs_py.nodes.node_tools import (
+    Diagnostics,
+    ParameterError,
+    decode_counted,
+    run_node,
+)
 from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import (
     TRACK_MARKERS_TOPIC,
@@ -78,11 +83,8 @@ class TrackMergerNode(Node):
     def on_batch(self, shard: str, batch: list[tuple[int, bytes]]) -> None:
         self.diag.count("messages_in", len(batch))
         for _, data in batch:
-            try:
-                tracks = decode_tracks(data)
-            except FieldError as exc:
-                self.diag.count("malformed")
-                self.get_logger().warning(f"dropped a malformed message of {shard}: {exc}")
+            tracks = decode_counted(data, self.diag, decode_tracks)
+            if tracks is None:
                 continue
             stamp = int(tracks.stamp_ns)
             if self.merged_up_to is not None and stamp <= self.merged_up_to:

@@ -34,10 +34,9 @@ from visualization_msgs.msg import MarkerArray
 
 from i24_msgs.msg import RoadwayBoxes, Tracks
 from i24_msgs_py.cdr import decode_roadway_boxes, encode_tracks
-from i24_msgs_py.errors import FieldError
 from i24_msgs_py.markers import encode_track_markers
 from i24_msgs_py.nodes.inbox import RawInbox
-from i24_msgs_py.nodes.node_tools import Diagnostics, run_node
+from i24_msgs_py.nodes.node_tools import Diagnostics, decode_counted, run_node
 from i24_msgs_py.nodes.settings_params import declare_settings
 from i24_msgs_py.topics import (
     ROADWAY_BOXES_TOPIC,
@@ -89,11 +88,8 @@ class TrackerNode(Node):
         self.last_arrival = time.monotonic()
         self.diag.count("messages_in", len(batch))
         for _, data in batch:
-            try:
-                boxes = decode_roadway_boxes(data)
-            except FieldError as exc:
-                self.diag.count("malformed")
-                self.get_logger().warning(f"dropped a malformed message: {exc}")
+            boxes = decode_counted(data, self.diag, decode_roadway_boxes)
+            if boxes is None:
                 continue
             late_before = self.buffer.late
             self.step(self.buffer.push(boxes))
