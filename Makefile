@@ -6,11 +6,11 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip --disable-pip-version-check -q
 STAMP  := $(VENV)/.i24-deps
-PKGS   := i24_msgs_py i24_calib i24_detect i24_track i24_i24v i24_redact i24_sim i24_deploy
+PKGS   := i24_msgs_py i24_calib i24_detect i24_track i24_i24v i24_redact i24_sim i24_deploy i24_web
 SETUPS := $(foreach p,$(PKGS),src/$(p)/setup.py)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup interfaces test test-stress demo bench lint clean
+.PHONY: setup interfaces browser test test-stress demo bench lint clean
 
 setup: $(STAMP) interfaces
 
@@ -27,7 +27,17 @@ $(STAMP): requirements.txt requirements-nodeps.txt $(SETUPS) | $(VENV)/bin/pytho
 interfaces: $(STAMP)
 	@$(PY) tools/build_interfaces.py
 
-test: setup
+# Debian's Chromium and ChromeDriver for i24-web's browser tests (as root with apt-get;
+# elsewhere, or when the install fails, those tests skip and say why).
+browser:
+	@if [ ! -x /usr/bin/chromedriver ] && command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	  echo "installing Debian's chromium and chromium-driver (browser tests)"; \
+	  apt-get install -y -q chromium chromium-driver >/dev/null 2>&1 || \
+	  { apt-get update -q >/dev/null 2>&1 && \
+	    apt-get install -y -q chromium chromium-driver >/dev/null 2>&1; } || \
+	  echo "make: chromium could not be installed; the browser tests will skip"; fi
+
+test: setup browser
 	$(PY) -m pytest
 
 # The ROS (process graph, timing-sensitive) tests beside a CPU hog on one core, as on a

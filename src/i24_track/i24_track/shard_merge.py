@@ -3,10 +3,11 @@
 Per stamp (:meth:`ShardMerger.update`):
 
 1. ``recall``: each shard's track gets the merged id it had (its own id when new).
-2. ``link``: in each overlap zone the two shards' tracks are paired (Hungarian on centre
-   distance, gated by :class:`MergeConfig`); in a pair whose ids differ, a track that was
-   never published takes its partner's id: the hand-off.  Two published ids never merge
-   (that would rename a trajectory already out); such pairs are counted as ``conflicts``.
+2. ``link``: within ``handoff_ft`` of each seam the two neighbours' tracks are paired
+   (Hungarian on centre distance, gated by :class:`MergeConfig`); in a pair whose ids
+   differ, a track that was never published takes its partner's id: the hand-off.  Two
+   published ids never merge (that would rename a trajectory already out); such pairs are
+   counted as ``conflicts``.
 3. ``publish``: a pair is published once, by the shard owning its mean centre; every
    other track by the shard owning its centre (a shard's tracks in its neighbour's core
    are that neighbour's to publish).

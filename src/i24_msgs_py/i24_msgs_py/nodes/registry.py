@@ -14,6 +14,7 @@ _PATHS = {
     "i24-roadway-projector": "i24_track.nodes.roadway_projector:RoadwayProjector",
     "i24-track-merger": "i24_track.nodes.merger_node:TrackMergerNode",
     "i24-tracker": "i24_track.nodes.tracker_node:TrackerNode",
+    "i24-web": "i24_web.nodes.web_node:WebNode",
 }
 
 

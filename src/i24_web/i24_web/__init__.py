@@ -1,0 +1,1 @@
+"""Live views of the running graph in a browser (i24-web)."""

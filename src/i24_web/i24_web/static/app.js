@@ -1,0 +1,207 @@
+// i24 live: draws what i24-web sends on /ws (no other request leaves the page).
+// The body's data attributes tell a test what is on screen: data-stamp (s) of the tracks
+// drawn, data-drawn (how many footprints), data-frames (updates received).
+"use strict";
+
+const EB = "#1565c0", WB = "#ef6c00";
+// follow: the road view fits the tracks at every update until the user pans or zooms
+const state = { tracks: null, points: [], historyS: 120, frames: 0, view: null, drag: null,
+                follow: true };
+const road = document.getElementById("road");
+const tip = document.getElementById("tooltip");
+
+function connect() {
+  const ws = new WebSocket(`ws://${location.host}/ws`);
+  ws.onopen = () => { document.body.dataset.connected = "1"; setStatus("live"); };
+  ws.onclose = () => {
+    document.body.dataset.connected = "0";
+    setStatus("disconnected: retrying");
+    setTimeout(connect, 1000);
+  };
+  ws.onmessage = (event) => {
+    const msg = JSON.parse(event.data);
+    if (msg.type === "history") {
+      state.historyS = msg.history_s;
+      state.points = msg.points;
+      document.getElementById("history-s").textContent = String(msg.history_s);
+    } else if (msg.type === "frame") {
+      onFrame(msg);
+    }
+  };
+}
+
+function setStatus(text) { document.getElementById("status").textContent = text; }
+
+function onFrame(msg) {
+  state.frames += 1;
+  if (msg.tracks) state.tracks = msg.tracks;
+  for (const p of msg.points) state.points.push(p);
+  if (state.points.length) {
+    const newest = state.points[state.points.length - 1].t;
+    while (state.points.length && state.points[0].t < newest - state.historyS) state.points.shift();
+  }
+  drawRoad();
+  drawTimeSpace(document.getElementById("ts-eb"), 1);
+  drawTimeSpace(document.getElementById("ts-wb"), -1);
+  drawHealth(msg.health, msg.homographies);
+  const t = state.tracks;
+  document.getElementById("summary").textContent = t
+    ? `t = ${t.stamp.toFixed(1)} s, ${t.n} tracks, ${msg.clients} page(s)` : "no tracks yet";
+  document.body.dataset.frames = String(state.frames);
+}
+
+// -- road view: x right, y up (EB, y > 0, above the median) ------------------------------
+function fitView() {
+  const t = state.tracks;
+  let x0 = 0, x1 = 1000;
+  if (t && t.n) {
+    x0 = Math.min(...t.x) - 100;
+    x1 = Math.max(...t.x) + 100;
+  }
+  state.view = { x0, x1, y0: -90, y1: 90 };
+}
+
+function toScreen(x, y) {
+  const v = state.view;
+  return [(x - v.x0) / (v.x1 - v.x0) * road.width, (v.y1 - y) / (v.y1 - v.y0) * road.height];
+}
+
+function toRoad(px, py) {
+  const v = state.view;
+  return [v.x0 + px / road.width * (v.x1 - v.x0), v.y1 - py / road.height * (v.y1 - v.y0)];
+}
+
+function footprint(t, k) {
+  // back-bottom-centre x; the box spans x .. x + l * d along the road
+  const a = t.x[k], b = t.x[k] + t.l[k] * t.d[k];
+  return [Math.min(a, b), Math.max(a, b), t.y[k] - t.w[k] / 2, t.y[k] + t.w[k] / 2];
+}
+
+function drawRoad() {
+  const ctx = road.getContext("2d");
+  if (!state.view || state.follow) fitView();
+  ctx.clearRect(0, 0, road.width, road.height);
+  ctx.strokeStyle = "#bbb";
+  for (const y of [0, 12, -12]) {            // the median and the yellow lines
+    const [, py] = toScreen(0, y);
+    ctx.setLineDash(y === 0 ? [] : [6, 6]);
+    ctx.beginPath(); ctx.moveTo(0, py); ctx.lineTo(road.width, py); ctx.stroke();
+  }
+  ctx.setLineDash([]);
+  const t = state.tracks;
+  let drawn = 0;
+  if (t) {
+    for (let k = 0; k < t.n; k++) {
+      const [xa, xb, ya, yb] = footprint(t, k);
+      const [p0, q0] = toScreen(xa, yb), [p1, q1] = toScreen(xb, ya);
+      ctx.fillStyle = t.d[k] > 0 ? EB : WB;
+      ctx.globalAlpha = t.s[k] === 1 ? 0.9 : 0.4;   // confirmed solid, tentative / lost faint
+      ctx.fillRect(p0, q0, Math.max(p1 - p0, 1), Math.max(q1 - q0, 1));
+      drawn += 1;
+    }
+    ctx.globalAlpha = 1;
+    document.body.dataset.stamp = t.stamp.toFixed(3);
+  }
+  document.body.dataset.drawn = String(drawn);
+}
+
+function trackAt(px, py) {
+  const t = state.tracks;
+  if (!t || !state.view) return -1;
+  const [x, y] = toRoad(px, py);
+  for (let k = 0; k < t.n; k++) {
+    const [xa, xb, ya, yb] = footprint(t, k);
+    if (x >= xa && x <= xb && y >= ya && y <= yb) return k;
+  }
+  return -1;
+}
+
+function canvasPoint(event) {
+  const r = road.getBoundingClientRect();
+  return [(event.clientX - r.left) * road.width / r.width,
+          (event.clientY - r.top) * road.height / r.height];
+}
+
+road.addEventListener("mousemove", (event) => {
+  const [px, py] = canvasPoint(event);
+  if (state.drag) {
+    const [x, y] = toRoad(px, py), [x0, y0] = state.drag;
+    const v = state.view;
+    v.x0 -= x - x0; v.x1 -= x - x0; v.y0 -= y - y0; v.y1 -= y - y0;
+    drawRoad();
+    return;
+  }
+  const k = trackAt(px, py);
+  if (k < 0) { tip.hidden = true; return; }
+  const t = state.tracks;
+  tip.textContent = `id ${t.id[k]} · ${(Math.abs(t.v[k]) * 0.6818).toFixed(0)} mph · ` +
+    `${t.d[k] > 0 ? "EB" : "WB"}`;
+  tip.style.left = `${event.offsetX + 12}px`;
+  tip.style.top = `${event.offsetY + 40}px`;
+  tip.hidden = false;
+});
+road.addEventListener("mousedown", (event) => {
+  state.follow = false;
+  state.drag = toRoad(...canvasPoint(event));
+});
+window.addEventListener("mouseup", () => { state.drag = null; });
+road.addEventListener("dblclick", () => { state.follow = true; drawRoad(); });
+road.addEventListener("wheel", (event) => {
+  event.preventDefault();
+  state.follow = false;
+  const [x, y] = toRoad(...canvasPoint(event));
+  const f = event.deltaY > 0 ? 1.25 : 0.8, v = state.view;
+  state.view = { x0: x + (v.x0 - x) * f, x1: x + (v.x1 - x) * f,
+                 y0: y + (v.y0 - y) * f, y1: y + (v.y1 - y) * f };
+  drawRoad();
+}, { passive: false });
+
+// -- time-space: time right, x up ---------------------------------------------------------
+function drawTimeSpace(canvas, direction) {
+  const ctx = canvas.getContext("2d");
+  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  const pts = state.points;
+  if (!pts.length) return;
+  const t1 = pts[pts.length - 1].t, t0 = Math.max(t1 - state.historyS, pts[0].t - 1e-3);
+  let x0 = Infinity, x1 = -Infinity;
+  for (const p of pts) for (const x of p.x) { if (x < x0) x0 = x; if (x > x1) x1 = x; }
+  if (!(x1 > x0)) { x0 -= 1; x1 += 1; }
+  ctx.fillStyle = direction > 0 ? EB : WB;
+  let n = 0;
+  for (const p of pts) {
+    const px = (p.t - t0) / (t1 - t0) * canvas.width;
+    for (let k = 0; k < p.x.length; k++) {
+      if (p.d[k] !== direction) continue;
+      ctx.fillRect(px, canvas.height - (p.x[k] - x0) / (x1 - x0) * canvas.height, 2, 2);
+      n += 1;
+    }
+  }
+  ctx.fillStyle = "#444";
+  ctx.fillText(`${x1.toFixed(0)} ft`, 4, 12);
+  ctx.fillText(`${x0.toFixed(0)} ft`, 4, canvas.height - 4);
+  ctx.fillText(`${(t1 - t0).toFixed(0)} s to now`, canvas.width - 70, canvas.height - 4);
+  canvas.dataset.points = String(n);
+}
+
+// -- health -------------------------------------------------------------------------------
+const WATCH = /^(dropped|late|malformed|lost|steps_incomplete|conflicts)/;
+
+function drawHealth(health, homographies) {
+  const rows = Object.entries(health || {}).map(([node, values]) => {
+    const cells = Object.entries(values).map(([k, v]) =>
+      `<span class="${WATCH.test(k) && v !== "0" ? "bad" : ""}">${escape(k)}=${escape(v)}</span>`);
+    return `<tr><td>${escape(node)}</td><td>${cells.join(" ")}</td></tr>`;
+  });
+  document.querySelector("#nodes tbody").innerHTML = rows.join("");
+  const sides = Object.entries(homographies || {}).map(([side, source]) =>
+    `<tr><td>${escape(side)}</td><td>${escape(source)}</td></tr>`);
+  document.querySelector("#homographies tbody").innerHTML = sides.join("");
+  document.body.dataset.nodes = String(rows.length);
+}
+
+function escape(text) {
+  return String(text).replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;",
+                                                   '"': "&quot;" }[c]));
+}
+
+connect();
