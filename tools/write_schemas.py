@@ -33,6 +33,7 @@ NODES = [
     ("i24_i24v", "video_source", "i24-video-source", "i24_i24v.video_source_params"),
     ("i24_redact", "redactor", "i24-redactor", "i24_redact.redactor_params"),
     ("i24_web", "web", "i24-web", "i24_web.web_params"),
+    ("i24_web", "foxglove", "i24-foxglove", "i24_web.foxglove_params"),
 ]
 #: what a node's header says beyond the common part
 NOTES = {

@@ -8,7 +8,7 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={package_name: ["static/*"]},
+    package_data={package_name: ["static/*", "foxglove/*.json"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
@@ -24,6 +24,7 @@ setup(
     entry_points={
         "console_scripts": [
             "i24-web = i24_web.nodes.web_node:main",
+            "i24-foxglove = i24_web.nodes.foxglove_node:main",
         ],
     },
 )

@@ -264,6 +264,7 @@ def test_nodes_refuse_out_of_range_parameters_by_name(ros: None, node: str, para
     ("i24_redact.redactor_params", ("RedactorSettings",)),
     ("i24_track.merger_params", ("MergerNodeSettings", "MergeConfig")),
     ("i24_web.web_params", ("WebSettings",)),
+    ("i24_web.foxglove_params", ("FoxgloveSettings",)),
 ])
 def test_parameter_files_load_into_ros_as_the_defaults(ros_domain: int, module: str,
                                                        settings: tuple[str, ...]) -> None:

@@ -9,6 +9,7 @@ __all__ = ["NODE_CLASSES"]
 
 _PATHS = {
     "i24-detector": "i24_detect.nodes.detector_node:DetectorNode",
+    "i24-foxglove": "i24_web.nodes.foxglove_node:FoxgloveBridge",
     "i24-homography-estimator": "i24_calib.nodes.homography_estimator:HomographyEstimator",
     "i24-homography-server": "i24_calib.nodes.homography_server:HomographyServer",
     "i24-roadway-projector": "i24_track.nodes.roadway_projector:RoadwayProjector",
