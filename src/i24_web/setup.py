@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "i24-web = i24_web.nodes.web_node:main",
             "i24-foxglove = i24_web.nodes.foxglove_node:main",
+            "i24-label = i24_web.label_cli:main",
         ],
     },
 )

@@ -31,6 +31,7 @@ from i24_sim.cli import main as sim_main
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.cli import main_bench, main_eval, main_track
+from i24_web.label_cli import main as label_main
 
 SMALL = {"duration_s": 3.0, "road": {"poles": 1, "cameras_per_pole": 2, "length_ft": 3000.0},
          "traffic": {"warmup_s": 40.0, "bottleneck_x_ft": 2000.0, "bottleneck_start_s": -30.0,
@@ -323,6 +324,13 @@ CASES: list[tuple[str, Main, str, str]] = [
      "{bag}/calibration", "cams.list: line 1: expected the header"),
     ("deploy-list-no-calibration", deploy_main, "--from-assignment {w}/cams.list",
      "--from-assignment needs --calibration DIR"),
+    # i24-label
+    ("label-no-frame", label_main, "{bag}/calibration --camera P01C01 --frame {w}/none.jpg "
+     "--out {w}/o1", "none.jpg: no such frame file"),
+    ("label-out-exists", label_main, "{bag}/calibration --camera P01C01 --frame "
+     "{w}/notnpy.npy --out {w}/existing", "exists already: give a new folder"),
+    ("label-camera", label_main, "{bag}/calibration --camera P09C09 --frame {w}/notnpy.npy "
+     "--out {w}/o1", "no camera-side P09C09_EB in the calibration"),
 ]
 
 

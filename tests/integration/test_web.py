@@ -23,17 +23,11 @@ from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.cli import main_track
 
+from .browser import free_port
+
 pytestmark = pytest.mark.ros
 BIN = Path(sys.executable).parent
-CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 SCREENSHOTS = os.environ.get("I24_SCREENSHOTS")       # a folder: keep the screenshots there
-webdriver = pytest.importorskip("selenium.webdriver")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +47,7 @@ def tracks_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture
 def web(tracks_bag: Path, ros_domain: int) -> Iterator[int]:
-    port = _free_port()
+    port = free_port()
     proc = subprocess.Popen([str(BIN / "i24-web"), "--ros-args", "-p", f"port:={port}"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -69,28 +63,6 @@ def web(tracks_bag: Path, ros_domain: int) -> Iterator[int]:
     finally:
         proc.terminate()
         proc.communicate(timeout=30)
-
-
-@pytest.fixture
-def browser(tmp_path: Path) -> Iterator[Any]:
-    if not (os.path.exists(CHROMIUM) and os.path.exists(DRIVER)):
-        pytest.skip("Debian's chromium and chromium-driver are not installed (make setup "
-                    "installs them where apt-get can)")
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                 "--no-first-run", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--window-size=1300,1100",
-                 f"--user-data-dir={tmp_path / 'profile'}"):
-        options.add_argument(flag)
-    options.set_capability("goog:loggingPrefs", {"performance": "ALL"})
-    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
-    try:
-        yield driver
-    finally:
-        driver.quit()
 
 
 def _tracks_by_stamp(bag: Path) -> dict[str, int]:
