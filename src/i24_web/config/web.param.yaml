@@ -8,3 +8,6 @@ web:
     rate_hz: 10.0
     history_s: 120.0
     history_every_s: 0.5
+    camera: ''
+    calibration: ''
+    camera_rate_hz: 2.0

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from i24_msgs_py.arrays import HomographySource, TracksArray
+from i24_web.camera_view import CameraView
 
 __all__ = ["LiveState", "TimeSpacePoints"]
 
@@ -56,6 +57,10 @@ class LiveState:
     tracks_in: int = 0
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
     homography_sources: dict[str, str] = field(default_factory=dict)
+    #: view (c), sent with every ``camera_every``-th frame (None: no camera view)
+    camera: CameraView | None = None
+    camera_every: int = 5
+    _frames: int = 0
     _history: deque[TimeSpacePoints] = field(default_factory=deque)
     _sent: int = 0                       # history points a frame has carried so far
     _lock: threading.Lock = field(default_factory=threading.Lock)
@@ -63,6 +68,8 @@ class LiveState:
     def add_tracks(self, tracks: TracksArray) -> None:
         """A ``/i24/tracks`` message: the newest tracks, and a time-space point per track
         every ``history_every_s``."""
+        if self.camera is not None:
+            self.camera.add_tracks(tracks)
         with self._lock:
             self.tracks = tracks
             self.tracks_in += 1
@@ -93,10 +100,15 @@ class LiveState:
 
     def frame(self) -> dict[str, Any]:
         """One update: the newest tracks, the new time-space points, the health tables."""
+        camera = None
+        with self._lock:
+            self._frames += 1
+        if self.camera is not None and self._frames % self.camera_every == 0:
+            camera = self.camera.frame()
         with self._lock:
             new = list(self._history)[self._sent:]
             self._sent = len(self._history)
-            return {"type": "frame", "tracks_in": self.tracks_in,
+            return {"type": "frame", "tracks_in": self.tracks_in, "camera": camera,
                     "tracks": _tracks_json(self.tracks) if self.tracks is not None else None,
                     "points": [p.as_json() for p in new],
                     "health": {k: dict(v) for k, v in sorted(self.diagnostics.items())},

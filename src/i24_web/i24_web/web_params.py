@@ -30,6 +30,12 @@ class WebSettings:
                                doc="time-space diagram: seconds of history")
     history_every_s: float = setting(0.5, gt=0.0, le=60.0,
                                      doc="time-space diagram: a point per track this often")
+    camera: str = setting("", doc="the camera of the camera view: its frames, its "
+                          "detector's boxes and the tracks projected back (empty: none)")
+    calibration: str = setting("", doc="calibration folder for projecting the tracks into "
+                               "the camera view (empty: its boxes only)")
+    camera_rate_hz: float = setting(2.0, gt=0.0, le=10.0,
+                                    doc="camera view updates per second (a JPEG each)")
 
     def __post_init__(self) -> None:
         check_settings(self)

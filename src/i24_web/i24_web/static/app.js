@@ -44,6 +44,7 @@ function onFrame(msg) {
   drawTimeSpace(document.getElementById("ts-eb"), 1);
   drawTimeSpace(document.getElementById("ts-wb"), -1);
   drawHealth(msg.health, msg.homographies);
+  if (msg.camera) drawCamera(msg.camera);
   const t = state.tracks;
   document.getElementById("summary").textContent = t
     ? `t = ${t.stamp.toFixed(1)} s, ${t.n} tracks, ${msg.clients} page(s)` : "no tracks yet";
@@ -181,6 +182,43 @@ function drawTimeSpace(canvas, direction) {
   ctx.fillText(`${x0.toFixed(0)} ft`, 4, canvas.height - 4);
   ctx.fillText(`${(t1 - t0).toFixed(0)} s to now`, canvas.width - 70, canvas.height - 4);
   canvas.dataset.points = String(n);
+}
+
+// -- camera view: the frame, its boxes, the tracks projected back ---------------------------
+// corner order fbr, fbl, bbr, bbl, ftr, ftl, btr, btl: bottom 0-3, top 4-7
+const EDGES = [[0, 1], [1, 3], [3, 2], [2, 0], [4, 5], [5, 7], [7, 6], [6, 4],
+               [0, 4], [1, 5], [2, 6], [3, 7]];
+
+function wireframe(ctx, corners, color) {
+  ctx.strokeStyle = color;
+  ctx.beginPath();
+  for (const [a, b] of EDGES) {
+    ctx.moveTo(corners[a][0], corners[a][1]);
+    ctx.lineTo(corners[b][0], corners[b][1]);
+  }
+  ctx.stroke();
+}
+
+function drawCamera(view) {
+  const canvas = document.getElementById("camera");
+  document.getElementById("camera-view").hidden = false;
+  document.getElementById("camera-name").textContent = view.camera;
+  const image = new Image();
+  image.onload = () => {
+    canvas.width = image.naturalWidth;
+    canvas.height = image.naturalHeight;
+    const ctx = canvas.getContext("2d");
+    ctx.drawImage(image, 0, 0);
+    ctx.lineWidth = Math.max(1, canvas.width / 640);
+    for (const box of view.boxes) wireframe(ctx, box, "#43a047");
+    const tracks = view.tracks || { corners: [], d: [] };
+    tracks.corners.forEach((c, k) => wireframe(ctx, c, tracks.d[k] > 0 ? EB : WB));
+    canvas.dataset.stamp = view.stamp.toFixed(3);
+    canvas.dataset.boxes = String(view.boxes.length);
+    canvas.dataset.tracks = String(tracks.corners.length);
+    canvas.dataset.tracksStamp = view.tracks_stamp === null ? "" : view.tracks_stamp.toFixed(3);
+  };
+  image.src = `data:image/jpeg;base64,${view.jpeg}`;
 }
 
 // -- health -------------------------------------------------------------------------------
