@@ -33,6 +33,7 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -359,7 +360,9 @@ class Sink:
 
 
 def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: str,
-        window_s: float, group: int = 0) -> Result:
+        window_s: float, group: int = 0, beside: Any = None) -> Result:
+    """One measurement; ``beside``: an object whose ``start()`` runs once the graph is up
+    and ``stop()`` once the load is over (bench_web.py: the live page open)."""
     from i24_sim.camera_load import camera_load
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -380,6 +383,8 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
                 if time.monotonic() > deadline or graph.poll() is not None:
                     raise RuntimeError(f"graph not up: {graph.stderr.read().decode()[-2000:]}")
                 sink.spin_for(0.1)
+            if beside is not None:
+                beside.start()
             gen = subprocess.Popen([sys.executable, __file__, "--generate", str(folder),
                                     "--seconds", str(seconds), "--warmup", str(warmup_s),
                                     "--batch-cameras", str(group)],
@@ -399,6 +404,8 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
             while gen.poll() is None:
                 sink.spin_for(0.1)
             cpu1, wall = cpu_seconds(pids), time.monotonic() - t0
+            if beside is not None:
+                beside.stop()
             report = json.loads(gen.stdout.read().strip().splitlines()[-1])
             sink.drain(base, report["sent"], report["frames"])
         finally:

@@ -41,9 +41,11 @@ function onFrame(msg) {
     while (state.points.length && state.points[0].t < newest - state.historyS) state.points.shift();
   }
   drawRoad();
-  drawTimeSpace(document.getElementById("ts-eb"), 1);
-  drawTimeSpace(document.getElementById("ts-wb"), -1);
-  drawHealth(msg.health, msg.homographies);
+  if (msg.points.length || state.frames === 1) {   // new history points: every 0.5 s
+    drawTimeSpace(document.getElementById("ts-eb"), 1);
+    drawTimeSpace(document.getElementById("ts-wb"), -1);
+  }
+  if (state.frames % 5 === 1) drawHealth(msg.health, msg.homographies);   // 2 Hz
   if (msg.camera) drawCamera(msg.camera);
   const t = state.tracks;
   document.getElementById("summary").textContent = t
