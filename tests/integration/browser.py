@@ -1,16 +1,20 @@
-"""Headless Chromium for the page tests (Debian's chromium and chromedriver, Selenium)."""
+"""The page tests' helpers: a free port, a server process waited for, headless Chromium
+(Debian's chromium and chromedriver, driven by Selenium)."""
 
 from __future__ import annotations
 
 import os
 import socket
-from collections.abc import Iterator
+import subprocess
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-__all__ = ["CHROMIUM", "DRIVER", "free_port", "headless_chromium"]
+__all__ = ["CHROMIUM", "DRIVER", "free_port", "headless_chromium", "serving"]
 
 CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 #: as the machine's notes run it: no background traffic (the network is closed)
@@ -23,6 +27,27 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
+
+
+@contextmanager
+def serving(argv: Sequence[str], port: int, timeout_s: float = 60.0
+            ) -> Iterator[subprocess.Popen[str]]:
+    """Run ``argv`` until the block ends, once it accepts connections on 127.0.0.1:port."""
+    proc = subprocess.Popen(list(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            assert proc.poll() is None, proc.communicate()[1]
+            assert time.monotonic() < deadline, f"{argv[0]} not serving on {port}"
+            time.sleep(0.2)
+        yield proc
+    finally:
+        proc.terminate()
+        proc.communicate(timeout=30)
 
 
 def headless_chromium(profile: Path) -> Iterator[Any]:

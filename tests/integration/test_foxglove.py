@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import base64
 import json
-import socket
 import struct
 import subprocess
 import sys
@@ -20,9 +19,8 @@ import numpy as np
 import pytest
 
 from i24_msgs_py.bag import BagReader
-from i24_sim.generate import generate
-from i24_sim.scenario import load_scenario
-from i24_track.cli import main_track
+
+from .browser import free_port, serving
 
 pytestmark = pytest.mark.ros
 BIN = Path(sys.executable).parent
@@ -31,45 +29,12 @@ websockets_sync = pytest.importorskip("websockets.sync.client")
 pytest.importorskip("google.protobuf")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@pytest.fixture(scope="module")
-def bags(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    """A 4 s scenario with frames (one pole, two cameras) and its offline tracks."""
-    root = tmp_path_factory.mktemp("foxglove")
-    scenario = load_scenario(duration_s=4.0, road={"poles": 1, "cameras_per_pole": 2,
-                                                   "length_ft": 3000.0},
-                             traffic={"warmup_s": 40.0, "bottleneck_x_ft": 2000.0,
-                                      "bottleneck_start_s": -30.0,
-                                      "bottleneck_duration_s": 30.0})
-    generate(scenario, 4, root / "bag", progress=False)
-    assert main_track([str(root / "bag"), "--tracker", "bytetrack_l2", "--out",
-                       str(root / "tracks"), "--quiet"]) == 0
-    return root / "bag", root / "tracks"
-
-
 @pytest.fixture
 def bridge(ros_domain: int) -> Iterator[int]:
-    port = _free_port()
-    proc = subprocess.Popen([str(BIN / "i24-foxglove"), "--ros-args", "-p", f"port:={port}",
-                             "-p", f"cameras:=[{CAMERA}]"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", port)) == 0:
-                    break
-            assert proc.poll() is None, proc.communicate()[1]
-            time.sleep(0.2)
+    port = free_port()
+    with serving([str(BIN / "i24-foxglove"), "--ros-args", "-p", f"port:={port}", "-p",
+                  f"cameras:=[{CAMERA}]"], port):
         yield port
-    finally:
-        proc.terminate()
-        proc.communicate(timeout=30)
 
 
 def _message_class(channel: dict[str, Any]) -> Any:
@@ -84,8 +49,8 @@ def _message_class(channel: dict[str, Any]) -> Any:
 
 
 def test_tracks_and_images_arrive_with_their_schemas_and_stamps(
-        bridge: int, bags: tuple[Path, Path]) -> None:
-    bag, tracks_bag = bags
+        bridge: int, rendered_scenario: tuple[Path, Path]) -> None:
+    bag, tracks_bag = rendered_scenario
     players = [subprocess.Popen([str(BIN / "i24-play"), str(b), "--topics", topic,
                                  "--wait-for-subscribers", "30"], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)

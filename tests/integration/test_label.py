@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import time
 import urllib.error
@@ -24,7 +23,7 @@ from i24_msgs_py.bag import BagReader
 from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 
-from .browser import free_port
+from .browser import free_port, serving
 
 pytestmark = pytest.mark.ros
 BIN = Path(sys.executable).parent
@@ -50,22 +49,9 @@ def scenario(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
 def label_page(scenario: tuple[Path, Path], tmp_path: Path) -> Iterator[tuple[int, Path]]:
     calibration, frame = scenario
     port, out = free_port(), tmp_path / "labeled"
-    proc = subprocess.Popen([str(BIN / "i24-label"), str(calibration), "--camera", CAMERA,
-                             "--frame", str(frame), "--out", str(out), "--port", str(port)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                urllib.request.urlopen(f"http://127.0.0.1:{port}/session", timeout=1).read()
-                break
-            except OSError:
-                assert proc.poll() is None, proc.communicate()[1]
-                time.sleep(0.3)
+    with serving([str(BIN / "i24-label"), str(calibration), "--camera", CAMERA, "--frame",
+                  str(frame), "--out", str(out), "--port", str(port)], port):
         yield port, out
-    finally:
-        proc.terminate()
-        proc.communicate(timeout=30)
 
 
 def _targets(calibration: Path, frame: Path) -> tuple[np.ndarray, np.ndarray]:

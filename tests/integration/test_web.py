@@ -23,7 +23,7 @@ from i24_sim.generate import generate
 from i24_sim.scenario import load_scenario
 from i24_track.cli import main_track
 
-from .browser import free_port
+from .browser import free_port, serving
 
 pytestmark = pytest.mark.ros
 BIN = Path(sys.executable).parent
@@ -48,21 +48,8 @@ def tracks_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture
 def web(tracks_bag: Path, ros_domain: int) -> Iterator[int]:
     port = free_port()
-    proc = subprocess.Popen([str(BIN / "i24-web"), "--ros-args", "-p", f"port:={port}"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=1).read()
-                break
-            except OSError:
-                assert proc.poll() is None, proc.communicate()[1]
-                time.sleep(0.3)
+    with serving([str(BIN / "i24-web"), "--ros-args", "-p", f"port:={port}"], port):
         yield port
-    finally:
-        proc.terminate()
-        proc.communicate(timeout=30)
 
 
 def _tracks_by_stamp(bag: Path) -> dict[str, int]:
@@ -131,56 +118,37 @@ def test_the_server_binds_loopback_and_serves_only_its_files(web: int) -> None:
             assert s.connect_ex((address, web)) != 0, f"reachable on {address}"
 
 
-@pytest.fixture(scope="module")
-def camera_bags(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    """A 4 s scenario with frames (one pole, two cameras) and its offline tracks."""
-    root = tmp_path_factory.mktemp("web_camera")
-    generate(load_scenario(duration_s=4.0, road={"poles": 1, "cameras_per_pole": 2,
-                                                 "length_ft": 3000.0},
-                           traffic={"warmup_s": 40.0, "bottleneck_x_ft": 2000.0,
-                                    "bottleneck_start_s": -30.0,
-                                    "bottleneck_duration_s": 30.0}), 4, root / "bag",
-             progress=False)
-    assert main_track([str(root / "bag"), "--tracker", "bytetrack_l2", "--out",
-                       str(root / "tracks"), "--quiet"]) == 0
-    return root / "bag", root / "tracks"
-
-
 def test_the_camera_view_draws_the_frames_boxes_and_the_tracks_projected_back(
-        camera_bags: tuple[Path, Path], browser: Any, ros_domain: int) -> None:
+        rendered_scenario: tuple[Path, Path], browser: Any, ros_domain: int) -> None:
     from i24_calib.calibration import Calibration
     from i24_web.camera_view import CameraView
 
-    bag, tracks_bag = camera_bags
+    bag, tracks_bag = rendered_scenario
     port = free_port()
-    web = subprocess.Popen([str(BIN / "i24-web"), "--ros-args", "-p", f"port:={port}", "-p",
-                            "camera:=P01C01", "-p", f"calibration:={bag / 'calibration'}"],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     players: list[subprocess.Popen[str]] = []
-    try:
-        time.sleep(3.0)
-        assert web.poll() is None, web.communicate()[1]
+    with serving([str(BIN / "i24-web"), "--ros-args", "-p", f"port:={port}", "-p",
+                  "camera:=P01C01", "-p", f"calibration:={bag / 'calibration'}"], port):
         browser.get(f"http://127.0.0.1:{port}/")
-        players = [subprocess.Popen([str(BIN / "i24-play"), str(b), "--topics", *topics,
-                                     "--wait-for-subscribers", "30"],
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-                   for b, topics in ((tracks_bag, ["/i24/tracks"]),
-                                     (bag, ["/i24/P01C01/image/compressed",
-                                            "/i24/P01C01/boxes_image"]))]
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not browser.execute_script(
-                "return document.getElementById('camera').dataset.tracksStamp"):
-            time.sleep(0.2)
-        time.sleep(1.0)
-        stamp, boxes, drawn, tracks_stamp = browser.execute_script(
-            "const d = document.getElementById('camera').dataset;"
-            "return [d.stamp, d.boxes, d.tracks, d.tracksStamp];")
-    finally:
-        for p in players:
-            p.terminate()
-            p.communicate(timeout=30)
-        web.terminate()
-        web.communicate(timeout=30)
+        try:
+            players = [subprocess.Popen([str(BIN / "i24-play"), str(b), "--topics", *topics,
+                                         "--wait-for-subscribers", "30"],
+                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                        text=True)
+                       for b, topics in ((tracks_bag, ["/i24/tracks"]),
+                                         (bag, ["/i24/P01C01/image/compressed",
+                                                "/i24/P01C01/boxes_image"]))]
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and not browser.execute_script(
+                    "return document.getElementById('camera').dataset.tracksStamp"):
+                time.sleep(0.2)
+            time.sleep(1.0)
+            stamp, boxes, drawn, tracks_stamp = browser.execute_script(
+                "const d = document.getElementById('camera').dataset;"
+                "return [d.stamp, d.boxes, d.tracks, d.tracksStamp];")
+        finally:
+            for p in players:
+                p.terminate()
+                p.communicate(timeout=30)
     detected = {f"{b.stamp_ns / 1e9:.3f}": len(b) for _, b in
                 BagReader(bag).arrays(["/i24/P01C01/boxes_image"])}
     assert int(boxes) == detected[stamp] > 0                # the frame's own boxes
