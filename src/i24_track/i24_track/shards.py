@@ -30,9 +30,10 @@ __all__ = ["DEFAULT_OVERLAP_FT", "ID_BLOCK", "Shard", "box_centres", "check_shar
 
 #: ids of shard k are k * ID_BLOCK + 1, + 2, ...: 10^12 tracks per shard before they meet
 ID_BLOCK = 10**12
-#: each side of a seam tracks this far into its neighbour (ft): longer than a track takes
-#: to confirm at freeway speed, so the neighbour's track is confirmed when the vehicle
-#: reaches the seam
+#: each side of a seam tracks this far into its neighbour (ft): far enough that both
+#: trackers are past their births at the overlap's far edge where the merger pairs them
+#: (within ``MergeConfig.handoff_ft`` of the seam).  On the default scenario, 300 ft let 7
+#: of 366 crossings change id (three shards); 800 ft, none the single tracker keeps.
 DEFAULT_OVERLAP_FT = 800.0
 _DIRECTIONS = {0: "both", 1: "eb", -1: "wb"}
 _DIRECTION_OF = {v: k for k, v in _DIRECTIONS.items()}
