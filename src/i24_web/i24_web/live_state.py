@@ -4,7 +4,9 @@
 every ``history_every_s`` for the last ``history_s``), the last ``/diagnostics`` values of
 every node and the homography source of every camera-side.  :meth:`LiveState.frame` is one
 update for the page (JSON-ready: the tracks as columns rounded to 0.1 ft, the time-space
-points added since the previous frame, the health tables); :meth:`LiveState.history` is the
+points added since the previous frame, the health tables, and with every
+``camera_every``-th frame the camera view's newest frame, :class:`~i24_web.camera_view.
+CameraView`); :meth:`LiveState.history` is the
 whole time-space history, sent to a page when it connects.  Thread-safe: the node's
 callbacks write while the server's loop reads.
 """
