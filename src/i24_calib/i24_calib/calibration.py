@@ -132,6 +132,20 @@ class Calibration:
     def camera_ids(self) -> list[str]:
         return sorted({s.camera_id for s in self.sides.values()})
 
+    def correspondence_x(self, camera_id: str, direction: int | None = None,
+                         valid_only: bool = False) -> np.ndarray:
+        """(N,) roadway x (ft) of the state plane correspondences of a camera's sides (of
+        one side with ``direction``; of valid sides only with ``valid_only``): where the
+        camera looks along the road.  Empty where there are none."""
+        pts = [np.asarray(s.state_pts, np.float64).reshape(-1, 2)
+               for s in self.sides.values()
+               if s.camera_id == camera_id and (direction is None or s.direction == direction)
+               and (s.valid or not valid_only) and s.state_pts is not None]
+        pts = [p for p in pts if len(p)]
+        if not pts:
+            return np.zeros(0)
+        return np.asarray(self.roadway.state_to_roadway(np.concatenate(pts)).x, np.float64)
+
     def class_heights(self, classes: np.ndarray) -> np.ndarray:
         """(N,) ft mean height of each box's class (the calibration's sizes, else the
         embedded table); an unknown class id is an error naming it."""

@@ -70,12 +70,9 @@ def read_assignment(path: str | Path) -> Assignment:
 def camera_positions(calibration: Calibration) -> dict[str, float]:
     """Camera id -> median roadway x (ft) of its valid sides' state plane correspondence
     points (cameras whose sides have none are left out)."""
-    xs: dict[str, list[np.ndarray]] = {}
-    for side in calibration.sides.values():
-        if side.valid and side.state_pts is not None and len(side.state_pts):
-            pts = calibration.roadway.state_to_roadway(np.asarray(side.state_pts, float))
-            xs.setdefault(side.camera_id, []).append(np.asarray(pts.x, float))
-    return {cam: float(np.median(np.concatenate(v))) for cam, v in xs.items()}
+    xs = {cam: calibration.correspondence_x(cam, valid_only=True)
+          for cam in calibration.camera_ids}
+    return {cam: float(np.median(x)) for cam, x in xs.items() if len(x)}
 
 
 def _boundaries(x: list[float], segments: int) -> list[float]:

@@ -52,13 +52,8 @@ class CameraView:
 
     def _centre_x(self) -> float | None:
         assert self.calibration is not None
-        xs = []
-        for d in self.sides:
-            side = self.calibration.side(self.camera, d)
-            if side.state_pts is not None and len(side.state_pts):
-                pts = self.calibration.roadway.state_to_roadway(np.asarray(side.state_pts))
-                xs.append(np.median(pts.x))
-        return float(np.median(xs)) if xs else None
+        x = self.calibration.correspondence_x(self.camera, valid_only=True)
+        return float(np.median(x)) if len(x) else None
 
     def set_homography(self, record: HomographyRecord) -> None:
         """A ``/i24/homography`` record: the side's H and P from now on."""

@@ -91,13 +91,13 @@ class LabelSession:
         """Roadway x (ft) at the middle of the side's view (its correspondences' median,
         else its frame's centre through H)."""
         s = self.side
-        if s.state_pts is not None and len(s.state_pts):
-            pts = np.asarray(s.state_pts, float)
-        elif s.valid:
-            pts, _ = apply_homography(s.h, np.array([[960.0, 700.0]]))
-        else:
+        x = self.calibration.correspondence_x(s.camera_id, s.direction)
+        if len(x):
+            return float(np.median(x))
+        if not s.valid:
             raise I24Error(f"{s.name}: no correspondences and no homography to place the view")
-        return float(np.median(self.calibration.roadway.state_to_roadway(pts).x))
+        pts, _ = apply_homography(s.h, np.array([[960.0, 700.0]]))
+        return float(self.calibration.roadway.state_to_roadway(pts).x[0])
 
     def save(self) -> dict[str, Any]:
         """Re-fit the side from the pairs and write the calibration to ``out``."""
