@@ -20,8 +20,6 @@ import pytest
 from i24_calib.calibration import Calibration
 from i24_calib.homography import apply_homography, fit_homography
 from i24_msgs_py.bag import BagReader
-from i24_sim.generate import generate
-from i24_sim.scenario import load_scenario
 
 from .browser import free_port, serving
 
@@ -31,18 +29,14 @@ CAMERA = "P01C01"
 
 
 @pytest.fixture(scope="module")
-def scenario(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    """A 1 s scenario with frames; one JPEG frame of the camera written out."""
-    root = tmp_path_factory.mktemp("label")
-    generate(load_scenario(duration_s=1.0, road={"poles": 1, "cameras_per_pole": 1,
-                                                 "length_ft": 3000.0},
-                           traffic={"warmup_s": 30.0, "bottleneck_x_ft": 2000.0,
-                                    "bottleneck_start_s": -30.0,
-                                    "bottleneck_duration_s": 30.0}),
-             6, root / "bag", progress=False)
-    raw = next(BagReader(root / "bag").read([f"/i24/{CAMERA}/image/compressed"]))[1]
-    (root / "frame.jpg").write_bytes(bytes(raw.data))
-    return root / "bag" / "calibration", root / "frame.jpg"
+def scenario(rendered_scenario: tuple[Path, Path],
+             tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """The rendered scenario's calibration and one JPEG frame of the camera."""
+    bag = rendered_scenario[0]
+    raw = next(BagReader(bag).read([f"/i24/{CAMERA}/image/compressed"]))[1]
+    frame = tmp_path_factory.mktemp("label") / "frame.jpg"
+    frame.write_bytes(bytes(raw.data))
+    return bag / "calibration", frame
 
 
 @pytest.fixture

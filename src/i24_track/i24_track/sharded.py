@@ -131,10 +131,12 @@ def seam_crossings(truth: Sequence[TracksArray], tracks: Sequence[TracksArray],
         near = np.abs(centre - x) <= window_ft
         turn = np.flatnonzero((vid[1:] == vid[:-1]) & (side[1:] != side[:-1])
                               & (direction[1:] == d)) + 1
-        for k in turn:
-            this = (vid == vid[k]) & near & (matched > 0)
-            before = np.flatnonzero(this[:k])
-            after = k + np.flatnonzero(this[k:])
+        seen = near & (matched > 0)
+        first = np.searchsorted(vid, vid[turn], side="left")     # each vehicle's rows
+        last = np.searchsorted(vid, vid[turn], side="right")
+        for k, lo, hi in zip(turn, first, last, strict=True):
+            before = lo + np.flatnonzero(seen[lo:k])
+            after = k + np.flatnonzero(seen[k:hi])
             crossings += 1
             if len(before) and len(after):
                 tracked += 1

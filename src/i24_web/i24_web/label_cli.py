@@ -24,19 +24,17 @@ import threading
 from collections.abc import Sequence
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from i24_msgs_py.cli import run_cli
 from i24_msgs_py.errors import I24Error
 from i24_web.label_session import LabelSession
+from i24_web.server import static_file
 
 __all__ = ["LabelServer", "main"]
 
-_PAGES = {"/": ("label.html", "text/html; charset=utf-8"),
-          "/label.js": ("label.js", "text/javascript; charset=utf-8"),
-          "/style.css": ("style.css", "text/css; charset=utf-8")}
+_PAGES = {"/": "label.html", "/label.js": "label.js", "/style.css": "style.css"}
 _MAX_BODY = 1 << 20
 
 
@@ -71,9 +69,7 @@ class _Handler(BaseHTTPRequestHandler):
     def do_GET(self) -> None:
         path = self.path.split("?", 1)[0]
         if path in _PAGES:
-            name, kind = _PAGES[path]
-            text = resources.files("i24_web").joinpath("static", name).read_bytes()
-            self._send(HTTPStatus.OK, text, kind)
+            self._send(HTTPStatus.OK, *static_file(_PAGES[path]))
         elif path == "/frame":
             kind = mimetypes.guess_type(self.server.frame.name)[0] or "image/jpeg"
             self._send(HTTPStatus.OK, self.server.frame.read_bytes(), kind)

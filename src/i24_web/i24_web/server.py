@@ -23,20 +23,20 @@ from websockets.http11 import Request, Response
 from i24_msgs_py.errors import I24Error
 from i24_web.live_state import LiveState
 
-__all__ = ["STATIC_FILES", "LiveServer"]
+__all__ = ["STATIC_FILES", "LiveServer", "static_file"]
 
 _TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
           ".css": "text/css; charset=utf-8"}
-#: path -> (file in i24_web/static, content type)
-STATIC_FILES = {"/": ("index.html", _TYPES[".html"]), "/index.html": ("index.html",
-                                                                      _TYPES[".html"]),
-                "/app.js": ("app.js", _TYPES[".js"]), "/style.css": ("style.css",
-                                                                      _TYPES[".css"])}
+#: the live page's paths -> files in i24_web/static
+STATIC_FILES = {"/": "index.html", "/index.html": "index.html", "/app.js": "app.js",
+                "/style.css": "style.css"}
 _WS_PATH = "/ws"
 
 
-def _static(name: str) -> str:
-    return resources.files("i24_web").joinpath("static", name).read_text()
+def static_file(name: str) -> tuple[bytes, str]:
+    """A file of ``i24_web/static`` and its content type (the pages' only sources)."""
+    data = resources.files("i24_web").joinpath("static", name).read_bytes()
+    return data, _TYPES[name[name.rindex("."):]]
 
 
 class LiveServer:
@@ -90,12 +90,13 @@ class LiveServer:
     def _http(self, connection: ServerConnection, request: Request) -> Response | None:
         if request.path == _WS_PATH:
             return None                                   # the WebSocket handshake
-        entry = STATIC_FILES.get(request.path.split("?", 1)[0])
-        if entry is None:
+        name = STATIC_FILES.get(request.path.split("?", 1)[0])
+        if name is None:
             return connection.respond(HTTPStatus.NOT_FOUND, "not found\n")
-        response = connection.respond(HTTPStatus.OK, _static(entry[0]))
+        data, kind = static_file(name)
+        response = connection.respond(HTTPStatus.OK, data.decode())
         del response.headers["Content-Type"]
-        response.headers["Content-Type"] = entry[1]
+        response.headers["Content-Type"] = kind
         response.headers["Cache-Control"] = "no-store"
         return response
 

@@ -27,6 +27,7 @@ from sensor_msgs.msg import CompressedImage
 from i24_msgs.msg import Tracks
 from i24_msgs_py.arrays import TracksArray
 from i24_msgs_py.cdr import decode_tracks
+from i24_msgs_py.convert import stamp_to_ns
 from i24_msgs_py.nodes.inbox import RawInbox
 from i24_msgs_py.nodes.node_tools import Diagnostics, ParameterError, decode_counted, run_node
 from i24_msgs_py.nodes.settings_params import declare_settings
@@ -80,11 +81,11 @@ class FoxgloveBridge(Node):
                 self.newest_tracks = tracks
 
     def on_image(self, camera: str, msg: CompressedImage) -> None:
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        self.newest_images[camera] = (stamp, bytes(msg.data), msg.format or "jpeg")
+        self.newest_images[camera] = (stamp_to_ns(msg.header.stamp), bytes(msg.data),
+                                      msg.format or "jpeg")
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        stamp = stamp_to_ns(msg.header.stamp)
         for s in msg.status:
             self.status.log({"node": s.name, "level": int.from_bytes(s.level, "little")
                              if isinstance(s.level, bytes) else int(s.level),
