@@ -1,11 +1,13 @@
 """Benchmark: redaction speed at 1080p and the plates it leaves legible (figures, not a test).
 
 On ``scenarios/privacy.yaml`` (1080p frames, readable plates on every vehicle, 6 cameras,
-6 s), generated here once into ``--work``:
+6 s), generated here once per seed of ``--seeds`` into ``--work`` (seed 0 is the one the
+bridging was developed on, seed 1 held out):
 
   1. legibility: the share of the legible plates (>= 16 px^2, >= 90 % uncovered, raw edge
      energy above ``LEGIBLE_EDGE_ENERGY``) that ``i24-redact`` makes illegible, with the
-     simulator's truth boxes, with its detections (one-frame bridging on / off);
+     simulator's truth boxes, with its detections (bridged as ``i24-redact`` does, as the
+     ``i24-redactor`` node does with one frame of lookahead, and not bridged);
   2. speed, one OpenCV thread (``cv2.setNumThreads(1)``, "per core"): frames/s of
      ``Redactor.redact`` on decoded 1080p frames (a virtual mask and the frame's plates) and
      of ``redact_jpeg`` (one decode, the same, one encode), and of OpenCV's JPEG decode and
@@ -30,6 +32,7 @@ import numpy as np
 
 from i24_msgs_py.bag import BagReader
 from i24_msgs_py.topics import boxes_topic, image_topic
+from i24_redact.bridging import BridgeConfig
 from i24_redact.legibility import PlateScore, score_plates
 from i24_redact.polygons import CameraRedactions, RedactionPlan
 from i24_redact.redact_bag import redact_bag
@@ -43,6 +46,7 @@ HOUSE = np.array([[1400, 100], [1900, 100], [1900, 400], [1400, 400]], float)
 
 def legibility(bag: Path, work: Path) -> dict[str, PlateScore]:
     runs = {"truth boxes": {"boxes": "truth"}, "detections, bridged": {},
+            "detections, node (1 frame ahead)": {"bridge": BridgeConfig(lookahead_frames=1)},
             "detections, not bridged": {"bridge": None}}
     out = {}
     for name, kwargs in runs.items():
@@ -93,20 +97,27 @@ def speed(bag: Path, runs: int) -> dict[str, float]:
     return {k: statistics.median(v) for k, v in rates.items()}
 
 
-def figure(scores: dict[str, PlateScore], rates: dict[str, float], path: Path) -> None:
+def figure(scores: dict[tuple[int, str], PlateScore], rates: dict[str, float], path: Path
+           ) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    names = list(scores)
-    a.bar(names, [100 * s.redacted_fraction for s in scores.values()], color="tab:blue")
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.4))
+    seeds = sorted({seed for seed, _ in scores})
+    names = list(dict.fromkeys(name for _, name in scores))
+    width = 0.8 / len(seeds)
+    for i, seed in enumerate(seeds):
+        a.bar(np.arange(len(names)) + (i - (len(seeds) - 1) / 2) * width,
+              [100 * scores[(seed, n)].redacted_fraction for n in names], width,
+              label=f"seed {seed}")
+    a.set_xticks(np.arange(len(names)), [n.replace(", ", ",\n") for n in names])
     a.axhline(99, color="tab:red", ls="--", label="target 99 %")
     a.set_ylim(85, 100.5)
     a.set_ylabel("legible plates made illegible (%)")
     a.set_title("scenarios/privacy.yaml: 1080p, 6 cameras, 6 s")
-    a.legend(loc="lower right")
+    a.legend(loc="lower left", fontsize=8)
     labels = [k.replace(" + ", " +\n").replace(" (", "\n(") for k in rates]
     b.bar(labels, list(rates.values()), color="tab:green")
     b.axhline(60, color="tab:red", ls="--", label="target 60 frames/s")
@@ -124,19 +135,22 @@ def figure(scores: dict[str, PlateScore], rates: dict[str, float], path: Path) -
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     p.add_argument("--work", type=Path, default=REPO / "bags" / "bench_redact")
     p.add_argument("--figure", type=Path, default=REPO / "docs" / "figures" / "redaction.png")
     args = p.parse_args()
-    bag = args.work / "privacy"
-    if not bag.exists():
-        args.work.mkdir(parents=True, exist_ok=True)
-        generate(load_scenario(REPO / "scenarios" / "privacy.yaml"), 0, bag)
-    scores = legibility(bag, args.work)
-    print(f"{'boxes':26} {'visible':>8} {'legible':>8} {'left':>6} {'covered':>8}")
-    for name, s in scores.items():
-        print(f"{name:26} {s.visible:8d} {s.legible:8d} {s.still_legible:6d} "
-              f"{100 * s.redacted_fraction:7.2f}%")
-    rates = speed(bag, args.runs)
+    scores: dict[tuple[int, str], PlateScore] = {}
+    print(f"{'seed':>4} {'boxes':34} {'visible':>8} {'legible':>8} {'left':>6} {'covered':>8}")
+    for seed in args.seeds:
+        bag = args.work / ("privacy" if seed == 0 else f"privacy_s{seed}")
+        if not bag.exists():
+            args.work.mkdir(parents=True, exist_ok=True)
+            generate(load_scenario(REPO / "scenarios" / "privacy.yaml"), seed, bag)
+        for name, s in legibility(bag, args.work).items():
+            scores[(seed, name)] = s
+            print(f"{seed:4d} {name:34} {s.visible:8d} {s.legible:8d} {s.still_legible:6d} "
+                  f"{100 * s.redacted_fraction:7.2f}%")
+    rates = speed(args.work / "privacy", args.runs)
     for name, rate in rates.items():
         print(f"  {name:28} {rate:7.1f} frames/s  ({rate / 60:.2f}x the 60 frames/s target)")
     figure(scores, rates, args.figure)

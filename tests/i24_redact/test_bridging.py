@@ -1,4 +1,5 @@
-"""Bridging a one-frame miss: the midpoint box, nothing where the vehicle was found."""
+"""Bridging misses: the interpolated and extrapolated boxes, nothing where the vehicle was
+found, and the class votes."""
 
 from __future__ import annotations
 
@@ -59,10 +60,61 @@ def test_a_class_flipped_for_one_frame_gets_its_neighbours_plate_too() -> None:
     before = (np.stack([_box(100), _box(300)]), np.array([0, 4], np.uint8))
     now = (np.stack([_box(110), _box(310)]), np.array([4, 4], np.uint8))   # 0 flipped to 4
     after = (np.stack([_box(120), _box(320)]), np.array([0, 4], np.uint8))
-    corners, classes = class_votes(before, now, after)
+    corners, classes = class_votes([before], now, [after])
     np.testing.assert_allclose(corners, [_box(110)])
     assert classes.tolist() == [0]
     (_, all_classes), n = with_bridged([before], now, [after])  # type: ignore[misc]
     assert n == 1 and all_classes.tolist() == [4, 4, 0]
     split = (before[0], np.array([0, 4], np.uint8)), (after[0], np.array([2, 4], np.uint8))
-    assert len(class_votes(split[0], now, split[1])[0]) == 0   # neighbours disagree: no vote
+    corners, classes = class_votes([split[0]], now, [split[1]])   # one vote each: all three
+    assert classes.tolist() == [0, 2]
+    np.testing.assert_allclose(corners, [_box(110)] * 2)
+
+
+def test_votes_reach_past_the_next_frame_and_outvote_a_flip_at_the_last_frame() -> None:
+    """The last frame of a stream has no frame after: the two before it outvote it."""
+    k_1 = (np.stack([_box(100)]), np.array([1], np.uint8))
+    k_2 = (np.stack([_box(90)]), np.array([1], np.uint8))
+    now = (np.stack([_box(110)]), np.array([4], np.uint8))
+    assert class_votes([k_1, k_2], now, [])[1].tolist() == [1]
+    assert len(class_votes([k_1, k_2], now, [], BridgeConfig(vote_frames=1))[0]) == 1
+    right = (now[0], np.array([1], np.uint8))
+    flipped_before = (k_1[0], np.array([4], np.uint8))
+    assert len(class_votes([flipped_before, k_2], right, [])[0]) == 0   # 2 votes against 1
+
+
+def test_a_car_beside_a_missed_semi_does_not_count_as_finding_it() -> None:
+    """Found means overlapping the bridged box, not a centre within a share of its size:
+    the semi (200 px) missed at k is bridged though a car (40 px) is 50 px from its centre."""
+    semi = (np.stack([_box(300, size=200)]), np.array([4], np.uint8))
+    semi_after = (np.stack([_box(340, size=200)]), np.array([4], np.uint8))
+    car = np.stack([_box(370, y=170)])
+    corners, classes = bridge_missed(semi, car, semi_after)
+    np.testing.assert_allclose(corners, [_box(320, size=200)])
+    assert classes.tolist() == [4]
+    found = np.stack([_box(322, size=198)])
+    assert len(bridge_missed(semi, found, semi_after)[0]) == 0
+
+
+def test_boxes_of_very_different_sizes_are_not_one_vehicle() -> None:
+    car = (np.stack([_box(100, size=40)]), np.array([0], np.uint8))
+    semi = (np.stack([_box(110, size=200)]), np.array([4], np.uint8))
+    assert len(bridge_missed(car, np.zeros((0, 8, 2)), semi)[0]) == 0
+
+
+def test_a_bridged_box_whose_ends_disagree_on_the_class_carries_both_plates() -> None:
+    before = (np.stack([_box(100)]), np.array([4], np.uint8))
+    after = (np.stack([_box(120)]), np.array([0], np.uint8))
+    corners, classes = bridge_missed(before, np.zeros((0, 8, 2)), after)
+    assert classes.tolist() == [4, 0]
+    np.testing.assert_allclose(corners, [_box(110)] * 2)
+
+
+def test_a_vehicle_of_the_two_frames_before_is_extrapolated_where_missing() -> None:
+    k_2 = (np.stack([_box(100), _box(300)]), np.array([0, 2], np.uint8))
+    k_1 = (np.stack([_box(110), _box(312)]), np.array([0, 2], np.uint8))
+    own = (np.stack([_box(121)]), np.array([0], np.uint8))      # the first found
+    (corners, classes), n = with_bridged([k_1, k_2], own, [])  # type: ignore[misc]
+    assert n == 1 and classes.tolist() == [0, 2]
+    np.testing.assert_allclose(corners[1], _box(324))
+    assert with_bridged([k_1, k_2], own, [], BridgeConfig(extrapolate=False)) == (own, 0)

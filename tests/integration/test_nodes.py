@@ -344,3 +344,22 @@ def test_redactor_refuses_a_bad_redactions_file_and_no_cameras(ros: None,
         RedactorNode("redactor_bad_file", parameter_overrides=[
             Parameter("cameras", value=["P01C01"]),
             Parameter("redactions", value=str(tmp_path / "r.json"))])
+
+
+def test_redactor_waits_for_lookahead_frames_of_boxes(ros: None) -> None:
+    """An image goes out once the boxes of its stamp and of ``lookahead_frames`` later
+    stamps are in, in stamp order."""
+    from i24_redact.nodes.redactor_node import _Camera
+
+    cam = _Camera()
+    empty = (np.zeros((0, 8, 2)), np.zeros(0, np.uint8))
+    for stamp in (10, 20, 30):
+        cam.images[stamp] = (0.0, None)  # type: ignore[assignment]
+    cam.add_boxes(10, empty)
+    assert cam.ready(0) == [10] and cam.ready(1) == []
+    cam.add_boxes(20, empty)
+    assert cam.ready(1) == [10] and cam.ready(2) == []
+    cam.add_boxes(30, empty)
+    assert cam.ready(2) == [10] and cam.ready(1) == [10, 20]
+    del cam.boxes[20]
+    assert cam.ready(1) == [10]          # 20's own boxes missing: 30 waits behind it

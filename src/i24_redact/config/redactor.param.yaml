@@ -12,5 +12,6 @@ redactor:
     jpeg_quality: 90
     plate_fill: black
     bridge: true
+    lookahead_frames: 1
     boxes_wait_s: 1.0
     publish_without_boxes: false

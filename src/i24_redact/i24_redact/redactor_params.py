@@ -12,6 +12,7 @@ from typing import Any
 
 from i24_msgs_py import param_files
 from i24_msgs_py.settings import check_settings, setting
+from i24_redact.bridging import BridgeConfig
 from i24_redact.plates import PlateConfig
 from i24_redact.redactor import PLATE_FILLS, RedactorConfig
 
@@ -39,7 +40,10 @@ class RedactorSettings:
                               doc="cover plates black (the seed's) or with the colour "
                               "around them (surround)")
     bridge: bool = setting(True, doc="also cover vehicles the detector missed in a frame "
-                           "but found in the frames before and after (one frame of latency)")
+                           "but found in the frames before and after")
+    lookahead_frames: int = setting(1, ge=1, le=8, doc="with bridge, an image waits for the "
+                                    "boxes of this many later frames (its latency, in "
+                                    "frames)")
     boxes_wait_s: float = setting(1.0, gt=0.0, le=60.0, doc="how long an image waits for "
                                   "the boxes of its stamp")
     publish_without_boxes: bool = setting(False, doc="after boxes_wait_s, publish an image "
@@ -49,6 +53,9 @@ class RedactorSettings:
     def __post_init__(self) -> None:
         check_settings(self)
         param_files.drop_empty_strings(self)
+
+    def bridge_config(self) -> BridgeConfig | None:
+        return BridgeConfig(lookahead_frames=self.lookahead_frames) if self.bridge else None
 
     def redactor_config(self) -> RedactorConfig:
         return RedactorConfig(plates=self.plates, jpeg_quality=self.jpeg_quality,

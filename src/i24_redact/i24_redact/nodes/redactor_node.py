@@ -5,9 +5,11 @@ Per camera of ``cameras``: subscribes ``/i24/<cam>/image/compressed`` (the raw f
 ``/i24/<cam>/image/redacted`` (``sensor_msgs/CompressedImage``, JPEG): the frame with the
 plates of the boxes of its stamp blacked out, and the redactions file's virtual masks and
 active polygons applied (:class:`i24_redact.redactor.Redactor`).  An image goes out once
-the boxes of its stamp and (``bridge``) of the camera's next frame are in: a vehicle the
-detector missed in this frame (or in this one and the one before) but found in the frames
-around is covered too (:mod:`i24_redact.bridging`; one frame of latency).  An image waits
+the boxes of its stamp and (``bridge``) of the camera's next ``lookahead_frames`` frames
+are in: a vehicle the detector missed in this frame (or in a few around it) but found in
+the frames around is covered too, and a vehicle of the two frames before that this one
+lacks gets its extrapolated box (:mod:`i24_redact.bridging`; ``lookahead_frames`` frames of
+latency, 1 by default).  An image waits
 up to ``boxes_wait_s``; then it goes out with what there is, or, where its own boxes never
 came, is dropped
 (``images_dropped_no_boxes``; ``publish_without_boxes``: out with masks and polygons only).
@@ -27,6 +29,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage
 
@@ -42,7 +45,7 @@ from i24_msgs_py.topics import (
     qos_profile,
     redacted_image_topic,
 )
-from i24_redact.bridging import Boxes, BridgeConfig, with_bridged
+from i24_redact.bridging import Boxes, with_bridged
 from i24_redact.polygons import RedactionPlan, read_redactions
 from i24_redact.redactor import Redactor
 from i24_redact.redactor_params import NODE_NAME, PROG, RedactorSettings
@@ -80,13 +83,15 @@ class _Camera:
         after = sorted(s for s in self.boxes if s > stamp)[:n]
         return [self.boxes[s] for s in before], [self.boxes[s] for s in after]
 
-    def ready(self, bridging: bool) -> list[int]:
-        """The waiting stamps that can go out now, oldest first (stopping at one that
-        cannot: the output stays in stamp order)."""
-        newest = max(self.boxes, default=-1)
+    def ready(self, lookahead: int) -> list[int]:
+        """The waiting stamps that can go out now: their boxes and those of ``lookahead``
+        later stamps are in.  Oldest first, stopping at one that cannot (the output stays
+        in stamp order)."""
+        stamps = np.array(sorted(self.boxes), np.int64)
         out = []
         for stamp in sorted(self.images):
-            if stamp not in self.boxes or (bridging and newest <= stamp):
+            later = len(stamps) - int(np.searchsorted(stamps, stamp, side="right"))
+            if stamp not in self.boxes or later < lookahead:
                 break
             out.append(stamp)
         return out
@@ -102,7 +107,7 @@ class RedactorNode(Node):
             raise ParameterError(f"node {self.get_name()}: parameter 'cameras' is required")
         plan = read_redactions(s.redactions) if s.redactions else RedactionPlan()
         self.redactor = Redactor(s.redactor_config(), plan)
-        self.bridge = BridgeConfig()
+        self.bridge = s.bridge_config()
         self.diag = Diagnostics(self)
         self.cams = {cam: _Camera() for cam in s.cameras}
         qos = qos_profile(QosKind.STREAM)
@@ -134,7 +139,7 @@ class RedactorNode(Node):
 
     def _release(self, cam: str) -> None:
         mine = self.cams[cam]
-        for stamp in mine.ready(self.settings.bridge):
+        for stamp in mine.ready(self.bridge.lookahead_frames if self.bridge else 0):
             self._publish(cam, stamp)
 
     def sweep(self) -> None:
@@ -158,7 +163,7 @@ class RedactorNode(Node):
         if now is None:
             self.diag.count("images_without_boxes")
         bridged = 0
-        if self.settings.bridge:
+        if self.bridge is not None:
             before, after = mine.neighbours(stamp, self.bridge.max_missed)
             now, bridged = with_bridged(before, now, after, self.bridge)
         corners, classes = now if now is not None else (None, None)
