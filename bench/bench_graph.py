@@ -31,7 +31,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +66,8 @@ class Result:
     generator_cpu: float           # % of one core
     diagnostics: dict[str, dict[str, str]]   # each node's last /diagnostics (cumulative,
     #                                          the handshake's frames included)
+    #: (K, 2): each track message's receive time (s, time.monotonic) and latency (ms)
+    samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
 
     @property
     def holds(self) -> bool:
@@ -273,6 +275,7 @@ class Sink:
         rclpy.init()
         self.node = rclpy.create_node("bench_graph_sink")
         self.latencies: list[float] = []
+        self.received: list[float] = []   # time.monotonic() of each latency
         self.since_ns = 2**63 - 1     # tracks stamped earlier (the warm-up) are not counted
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.tracker_reports = 0      # tracker diagnostics received
@@ -288,6 +291,7 @@ class Sink:
         if stamp < self.since_ns:
             return
         self.latencies.append((time.time_ns() - stamp) / 1e6)
+        self.received.append(time.monotonic())
         if os.environ.get("BENCH_GRAPH_DEBUG"):
             print(f"{time.monotonic():.2f} {self.latencies[-1]:.0f}", file=sys.stderr)
 
@@ -429,7 +433,8 @@ def run(mode: str, n_cameras: int, seconds: float, warmup_s: float, executor: st
                   got["tracker.dropped_late"],
                   max(0, report["frames"] - len(sink.latencies)),
                   float(np.percentile(lat, 50)), float(np.percentile(lat, 99)), cpu,
-                  round(report["cpu"], 1), sink.diagnostics)
+                  round(report["cpu"], 1), sink.diagnostics,
+                  np.column_stack([sink.received, sink.latencies]).reshape(-1, 2))
 
 
 def plot(results: list[Result], path: Path) -> None:
@@ -498,7 +503,8 @@ def main() -> None:
         print(f"{mode}: most cameras with zero loss and p99 <= 250 ms: {best} (target 294)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps([asdict(r) | {"holds": r.holds} for r in results],
+        args.json.write_text(json.dumps([{k: v for k, v in asdict(r).items() if k != "samples"}
+                                        | {"holds": r.holds} for r in results],
                                         indent=1))
     if args.plot:
         plot(results, args.plot)

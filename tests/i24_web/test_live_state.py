@@ -75,3 +75,18 @@ def test_a_port_in_use_is_a_clear_error() -> None:
             LiveServer(LiveState(), port=first.port).start()
     finally:
         first.stop()
+
+
+def test_the_server_thread_alone_runs_at_the_niceness_asked() -> None:
+    import os
+    import threading
+
+    own = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+    server = LiveServer(LiveState(), port=0, nice=min(own + 7, 19)).start()
+    try:
+        thread = next(t for t in threading.enumerate() if t.name == "i24-web")
+        assert thread.native_id is not None
+        assert os.getpriority(os.PRIO_PROCESS, thread.native_id) == min(own + 7, 19)
+        assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == own
+    finally:
+        server.stop()

@@ -11,3 +11,4 @@ web:
     camera: ''
     calibration: ''
     camera_rate_hz: 2.0
+    nice: 10

@@ -5,13 +5,16 @@
 folder), and ``/ws``, a WebSocket that gets the whole time-space history on connecting and
 then a :meth:`~i24_web.live_state.LiveState.frame` every ``1 / rate_hz`` seconds (the page's
 rate is bounded here, whatever the graph's).  It binds ``host`` (127.0.0.1 unless told
-otherwise); ``port`` 0 takes a free one (:attr:`LiveServer.port` tells which).
+otherwise); ``port`` 0 takes a free one (:attr:`LiveServer.port` tells which).  With
+``nice`` the thread lowers its own scheduling priority to that niceness (the process's
+other threads, and nodes composed beside it, keep theirs).
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
+import os
 import threading
 from http import HTTPStatus
 from importlib import resources
@@ -43,8 +46,8 @@ class LiveServer:
     """Serves ``state`` to browsers (see the module's docstring)."""
 
     def __init__(self, state: LiveState, host: str = "127.0.0.1", port: int = 8024,
-                 rate_hz: float = 10.0) -> None:
-        self.state, self.host, self.rate_hz = state, host, rate_hz
+                 rate_hz: float = 10.0, nice: int = 0) -> None:
+        self.state, self.host, self.rate_hz, self.nice = state, host, rate_hz, nice
         self.port = port
         self.frames_sent = 0
         self.clients: set[ServerConnection] = set()
@@ -70,6 +73,10 @@ class LiveServer:
         self._thread.join(timeout=5.0)
 
     def _run(self) -> None:
+        if self.nice:        # this thread only (Linux): the graph's nodes come first
+            tid = threading.get_native_id()
+            os.setpriority(os.PRIO_PROCESS, tid,
+                           max(self.nice, os.getpriority(os.PRIO_PROCESS, tid)))
         asyncio.set_event_loop(self._loop)
         try:
             self._loop.run_until_complete(self._main())

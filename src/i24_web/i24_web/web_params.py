@@ -36,6 +36,9 @@ class WebSettings:
                                "the camera view (empty: its boxes only)")
     camera_rate_hz: float = setting(2.0, gt=0.0, le=10.0,
                                     doc="camera view updates per second (a JPEG each)")
+    nice: int = setting(10, ge=0, le=19, doc="scheduling niceness of the server thread "
+                        "(building and sending the page's updates), so the graph's nodes "
+                        "come first; 0: the node's own")
 
     def __post_init__(self) -> None:
         check_settings(self)

@@ -68,7 +68,8 @@ class WebNode(Node):
             self.create_subscription(ImageBoxes, boxes_topic(s.camera), self.on_boxes,
                                      qos_profile(QosKind.STREAM))
         try:
-            self.server = LiveServer(self.state, s.host, s.port, s.rate_hz).start()
+            self.server = LiveServer(self.state, s.host, s.port, s.rate_hz,
+                                     s.nice).start()
         except I24Error as exc:
             raise ParameterError(f"node {self.get_name()}: {exc}") from None
         self.get_logger().info(f"serving http://{s.host}:{self.server.port}/")

@@ -24,6 +24,9 @@ function connect() {
       state.historyS = msg.history_s;
       state.points = msg.points;
       document.getElementById("history-s").textContent = String(msg.history_s);
+      for (const [id, d] of [["ts-eb", 1], ["ts-wb", -1]]) {
+        drawTimeSpace(document.getElementById(id), d, state.points);
+      }
     } else if (msg.type === "frame") {
       onFrame(msg);
     }
@@ -41,9 +44,9 @@ function onFrame(msg) {
     while (state.points.length && state.points[0].t < newest - state.historyS) state.points.shift();
   }
   drawRoad();
-  if (msg.points.length || state.frames === 1) {   // new history points: every 0.5 s
-    drawTimeSpace(document.getElementById("ts-eb"), 1);
-    drawTimeSpace(document.getElementById("ts-wb"), -1);
+  if (msg.points.length) {                          // new history points: every 0.5 s
+    drawTimeSpace(document.getElementById("ts-eb"), 1, msg.points);
+    drawTimeSpace(document.getElementById("ts-wb"), -1, msg.points);
   }
   if (state.frames % 5 === 1) drawHealth(msg.health, msg.homographies);   // 2 Hz
   if (msg.camera) drawCamera(msg.camera);
@@ -94,13 +97,19 @@ function drawRoad() {
   const t = state.tracks;
   let drawn = 0;
   if (t) {
-    for (let k = 0; k < t.n; k++) {
-      const [xa, xb, ya, yb] = footprint(t, k);
-      const [p0, q0] = toScreen(xa, yb), [p1, q1] = toScreen(xb, ya);
-      ctx.fillStyle = t.d[k] > 0 ? EB : WB;
-      ctx.globalAlpha = t.s[k] === 1 ? 0.9 : 0.4;   // confirmed solid, tentative / lost faint
-      ctx.fillRect(p0, q0, Math.max(p1 - p0, 1), Math.max(q1 - q0, 1));
-      drawn += 1;
+    // one path per colour: confirmed solid, tentative / lost faint
+    for (const [direction, confirmed] of [[1, true], [1, false], [-1, true], [-1, false]]) {
+      ctx.beginPath();
+      for (let k = 0; k < t.n; k++) {
+        if ((t.d[k] > 0) !== (direction > 0) || (t.s[k] === 1) !== confirmed) continue;
+        const [xa, xb, ya, yb] = footprint(t, k);
+        const [p0, q0] = toScreen(xa, yb), [p1, q1] = toScreen(xb, ya);
+        ctx.rect(p0, q0, Math.max(p1 - p0, 1), Math.max(q1 - q0, 1));
+        drawn += 1;
+      }
+      ctx.fillStyle = direction > 0 ? EB : WB;
+      ctx.globalAlpha = confirmed ? 0.9 : 0.4;
+      ctx.fill();
     }
     ctx.globalAlpha = 1;
     document.body.dataset.stamp = t.stamp.toFixed(3);
@@ -160,30 +169,75 @@ road.addEventListener("wheel", (event) => {
 }, { passive: false });
 
 // -- time-space: time right, x up ---------------------------------------------------------
-function drawTimeSpace(canvas, direction) {
-  const ctx = canvas.getContext("2d");
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
-  const pts = state.points;
-  if (!pts.length) return;
-  const t1 = pts[pts.length - 1].t, t0 = Math.max(t1 - state.historyS, pts[0].t - 1e-3);
+// Drawn incrementally: at each update the canvas scrolls left by the time passed (whole
+// pixels) and only the new points are drawn; it is redrawn whole only when a point falls
+// outside its x range (or on the first points).
+const timeSpace = { 1: null, [-1]: null };      // per direction: the canvas's x and t range
+
+function timeSpaceRange(direction) {
   let x0 = Infinity, x1 = -Infinity;
-  for (const p of pts) for (const x of p.x) { if (x < x0) x0 = x; if (x > x1) x1 = x; }
-  if (!(x1 > x0)) { x0 -= 1; x1 += 1; }
-  ctx.fillStyle = direction > 0 ? EB : WB;
-  let n = 0;
-  for (const p of pts) {
-    const px = (p.t - t0) / (t1 - t0) * canvas.width;
+  for (const p of state.points) {
     for (let k = 0; k < p.x.length; k++) {
       if (p.d[k] !== direction) continue;
-      ctx.fillRect(px, canvas.height - (p.x[k] - x0) / (x1 - x0) * canvas.height, 2, 2);
+      if (p.x[k] < x0) x0 = p.x[k];
+      if (p.x[k] > x1) x1 = p.x[k];
+    }
+  }
+  if (!(x1 > x0)) return null;
+  const pad = 0.05 * (x1 - x0);
+  return { x0: x0 - pad, x1: x1 + pad };
+}
+
+function plotPoints(canvas, view, points, direction) {
+  const ctx = canvas.getContext("2d"), pxPerS = canvas.width / state.historyS;
+  const sy = canvas.height / (view.x1 - view.x0);
+  ctx.fillStyle = direction > 0 ? EB : WB;
+  ctx.beginPath();
+  let n = 0;
+  for (const p of points) {
+    const px = canvas.width - (view.t1 - p.t) * pxPerS;
+    for (let k = 0; k < p.x.length; k++) {
+      if (p.d[k] !== direction) continue;
+      ctx.rect(px, canvas.height - (p.x[k] - view.x0) * sy, 2, 2);
       n += 1;
     }
   }
-  ctx.fillStyle = "#444";
-  ctx.fillText(`${x1.toFixed(0)} ft`, 4, 12);
-  ctx.fillText(`${x0.toFixed(0)} ft`, 4, canvas.height - 4);
-  ctx.fillText(`${(t1 - t0).toFixed(0)} s to now`, canvas.width - 70, canvas.height - 4);
-  canvas.dataset.points = String(n);
+  ctx.fill();
+  return n;
+}
+
+function labelTimeSpace(canvas, view) {
+  document.getElementById(`${canvas.id}-range`).textContent =
+    `x ${view.x0.toFixed(0)} to ${view.x1.toFixed(0)} ft`;
+}
+
+function drawTimeSpace(canvas, direction, fresh) {
+  const pts = state.points;
+  if (!pts.length) return;
+  const t1 = pts[pts.length - 1].t;
+  let view = timeSpace[direction];
+  const outside = view && fresh.some((p) => p.x.some(
+    (x, k) => p.d[k] === direction && (x < view.x0 || x > view.x1)));
+  const ctx = canvas.getContext("2d");
+  if (!view || outside || fresh === pts) {
+    const range = timeSpaceRange(direction);
+    if (!range) return;
+    view = timeSpace[direction] = { ...range, t1, n: 0 };
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    view.n = plotPoints(canvas, view, pts, direction);
+    labelTimeSpace(canvas, view);
+  } else {
+    const pxPerS = canvas.width / state.historyS;
+    const shift = Math.round((t1 - view.t1) * pxPerS);
+    if (shift > 0) {
+      ctx.globalCompositeOperation = "copy";       // scroll left by whole pixels
+      ctx.drawImage(canvas, -shift, 0);
+      ctx.globalCompositeOperation = "source-over";
+      view.t1 += shift / pxPerS;
+    }
+    view.n += plotPoints(canvas, view, fresh, direction);
+  }
+  canvas.dataset.points = String(view.n);
 }
 
 // -- camera view: the frame, its boxes, the tracks projected back ---------------------------
