@@ -275,7 +275,8 @@ def main() -> int:
           f"i24-web {statistics.median(p['web_cpu'] for p in pages):.0f} %, the viewer "
           f"({args.viewer}) {statistics.median(p['viewer_cpu'] for p in pages):.0f} % of a "
           "core")
-    figure(closed_all, open_all, args.viewer, args.figure)
+    viewer = args.viewer + (f", nice {args.chromium_nice}" if args.viewer == "chromium" else "")
+    figure(closed_all, open_all, viewer, args.figure)
     return 0
 
 
