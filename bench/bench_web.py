@@ -2,12 +2,14 @@
 
 ``bench_graph.py``'s graph (N cameras of 20 static boxes each at 10 Hz: ~20 N tracks) runs
 for ``--seconds`` while the page is closed for ``--period`` s, then open (``i24-web``
-running and the page loaded in headless Chromium) for as long, in turn.  One graph run
+running and the page loaded in headless Chromium at niceness ``--chromium-nice``, or with
+``--viewer remote`` a client that only receives the updates, as of a browser on another
+machine) for as long, in turn.  One graph run
 holds both, because the graph's own latency moves more between runs (its timers' phase
 against the frames': p50 25-47 ms over five runs) than the page moves it.  It reports the
 graph's latency p50 / p99 (frame stamp to track publication) with the page closed and
 open, ``--settle`` s after each opening and closing left out, and their ratio per run; the
-page's updates per second, the tracks it drew, and the CPU of ``i24-web`` and of Chromium
+page's updates per second, the tracks it drew, and the CPU of ``i24-web`` and of the viewer
 (% of one core).  Target: >= 5 page updates a second with 24 cameras and ~500 tracks, the
 graph's p99 within 10 % of its p99 without the page.
 
@@ -37,42 +39,10 @@ BIN = Path(sys.executable).parent
 CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 
 
-class OpenPage:
-    """``i24-web`` and a viewer from ``start()`` to ``stop()``: the page open in headless
-    Chromium (``viewer="chromium"``, at niceness ``nice``), or (``"remote"``) a WebSocket
-    client that only receives the updates, as the graph's machine sees a browser on
-    another machine."""
+class ChromiumViewer:
+    """The page open in headless Chromium (its driver and browser at niceness ``nice``)."""
 
-    def __init__(self, viewer: str = "chromium", nice: int = 0) -> None:
-        self.viewer, self.nice = viewer, nice
-        self.stats: dict[str, Any] = {}
-
-    def start(self) -> None:
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            self.port = s.getsockname()[1]
-        self.web = subprocess.Popen([str(BIN / "i24-web"), "--ros-args", "-p",
-                                     f"port:={self.port}"], stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            try:
-                urllib.request.urlopen(f"http://127.0.0.1:{self.port}/", timeout=1).read()
-                break
-            except OSError:
-                time.sleep(0.2)
-        if self.viewer == "remote":
-            self.client = subprocess.Popen(
-                [sys.executable, __file__, "--viewer-client", str(self.port)],
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-            viewer_pids = [self.client.pid]
-        else:
-            viewer_pids = self._open_chromium()
-        self.pids = [self.web.pid, *viewer_pids]
-        self.cpu0, self.t0 = cpu_seconds(self.pids), time.monotonic()
-        self.frames0 = self._frames()
-
-    def _open_chromium(self) -> list[int]:
+    def __init__(self, port: int, nice: int) -> None:
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
 
@@ -84,35 +54,87 @@ class OpenPage:
                      "--disable-sync", "--window-size=1300,1100",
                      f"--user-data-dir={self.profile.name}"):
             options.add_argument(flag)
-        nice = self.nice
         self.service = Service(DRIVER, popen_kw={"preexec_fn": lambda: os.nice(nice)})
         self.driver = webdriver.Chrome(service=self.service, options=options)
-        self.driver.get(f"http://127.0.0.1:{self.port}/")
-        return descendants(self.service.process.pid)
+        self.driver.get(f"http://127.0.0.1:{port}/")
+        self.pids = descendants(self.service.process.pid)
 
-    def _frames(self) -> int:
-        if self.viewer == "remote":
-            return 0
+    def frames(self) -> int:
+        """Updates the page has received so far."""
         return int(self.driver.execute_script("return document.body.dataset.frames"))
 
+    def counts(self) -> tuple[int, int]:
+        """(updates received, tracks drawn) so far."""
+        return self.frames(), int(self.driver.execute_script(
+            "return document.body.dataset.drawn || 0"))
+
+    def close(self) -> None:
+        self.driver.quit()
+        self.profile.cleanup()
+
+
+class RemoteViewer:
+    """A WebSocket client that only receives the updates (``--viewer-client``): what the
+    graph's machine sees of a browser on another machine."""
+
+    def __init__(self, port: int) -> None:
+        self.client = subprocess.Popen(
+            [sys.executable, __file__, "--viewer-client", str(port)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        self.pids = [self.client.pid]
+
+    def frames(self) -> int:
+        return 0                                 # counted from its start, told by counts()
+
+    def counts(self) -> tuple[int, int]:
+        """(updates received, 0): the client is told to stop, prints its count, exits."""
+        self.client.stdin.close()
+        frames = int(self.client.stdout.read().strip() or 0)
+        self.client.wait(timeout=30)
+        return frames, 0
+
+    def close(self) -> None:
+        pass
+
+
+class OpenPage:
+    """``i24-web`` and a viewer (:class:`ChromiumViewer` at niceness ``nice``, or
+    :class:`RemoteViewer`) from ``start()`` to ``stop()``."""
+
+    def __init__(self, viewer: str = "chromium", nice: int = 0) -> None:
+        self.viewer, self.nice = viewer, nice
+        self.stats: dict[str, Any] = {}
+
+    def start(self) -> None:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        self.web = subprocess.Popen([str(BIN / "i24-web"), "--ros-args", "-p",
+                                     f"port:={port}"], stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=1).read()
+                break
+            except OSError:
+                time.sleep(0.2)
+        self.page = RemoteViewer(port) if self.viewer == "remote" \
+            else ChromiumViewer(port, self.nice)
+        self.pids = [self.web.pid, *self.page.pids]
+        self.cpu0, self.t0 = cpu_seconds(self.pids), time.monotonic()
+        self.frames0 = self.page.frames()
+
     def stop(self) -> None:
-        if self.viewer == "remote":
-            self.client.stdin.close()            # the client prints its count and exits
-            frames, drawn = int(self.client.stdout.read().strip() or 0), 0
-            self.client.wait(timeout=30)
-        else:
-            frames = self._frames()
-            drawn = int(self.driver.execute_script("return document.body.dataset.drawn || 0"))
+        frames, drawn = self.page.counts()
         wall = time.monotonic() - self.t0
-        cpu = cpu_seconds(self.pids)
+        cpu = cpu_seconds(self.pids)             # before the browser's processes end
+        self.page.close()
         web = 100 * (cpu.get(self.web.pid, 0) - self.cpu0.get(self.web.pid, 0)) / wall
         viewer = 100 * sum(cpu[p] - self.cpu0.get(p, 0) for p in cpu
                            if p != self.web.pid) / wall
         self.stats = {"page_hz": (frames - self.frames0) / wall, "drawn": drawn,
                       "web_cpu": web, "viewer_cpu": viewer}
-        if self.viewer != "remote":
-            self.driver.quit()
-            self.profile.cleanup()
         self.web.terminate()
         self.web.wait(timeout=30)
 

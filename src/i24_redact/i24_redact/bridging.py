@@ -172,6 +172,7 @@ def class_votes(before: Sequence[Boxes], now: Boxes, after: Sequence[Boxes],
     votes[rows, own] = 1
     for frames in (before[:n], after[:n]):
         for d, (other, classes) in enumerate(frames, start=1):
+            # d frames away: the one-frame gate (pair_gate) widened by half of it a frame
             hit = _match(corners, other, config.pair_gate * 0.5 * (d + 1))
             found = hit >= 0
             np.add.at(votes, (rows[found], np.asarray(classes, np.int64)[hit[found]]), 1)
